@@ -1,15 +1,18 @@
 """numba kernel: right-hand side and adaptive Rosenbrock stepper on the reduced rotor model.
 
 Everything here is plain arrays and scalars so that numba compiles it once (``cache=True``) and the loop
-allocates nothing per step. The Python side (`rotor_rig.solver.simulator`) packs the model into the arrays
-described in `pack_model` and keeps the integrator state between chunks.
+allocates nothing per step. `rotor_rig.solver.simulator.Simulator` packs the model into these arrays and
+keeps the integrator state between chunks.
 
-State z = [q, v] (2n). Acceleration (MODEL.md §10, in reduced coordinates, everything premultiplied by M⁻¹):
+Lateral state z = [q, v] (2n, n lateral reduced coordinates). Acceleration (MODEL.md §10, premultiplied
+by M⁻¹):
 
-    a = −AK q − (AC + Ω AG) v + f0 + Σ_disks U_d · F_unb,d(t) + BB · F_b(q_b, v_b, Ω) + tz · M_z
+    a = −AK q − (AC + Ω AG) v + f0 + Ω² (cos φ Pc + sin φ Ps) + Ω̇ (sin φ Pc − cos φ Ps) + BB · F_b(q_b, v_b, Ω)
 
 F_b stacks the journal forces of the two bearings and the rub force (6 components) acting on the boundary
-coordinates ``bidx``; M_z is the rub friction torque feeding the torsional modes (one-way, MODEL.md §6.4).
+coordinates ``bidx``. The torsional modes are driven one-way by the rub friction torque M_z (MODEL.md §6.4)
+and never feed back, so they are not part of the stiff Rosenbrock system: each mode is advanced exactly
+over every accepted step with M_z interpolated linearly between the step ends (`torsion_step`).
 """
 
 from __future__ import annotations
@@ -42,6 +45,9 @@ TS_SIZE = 5
 IS_NEXT_SAMPLE, IS_STEPS, IS_REJECTED, IS_NEXT_REV, IS_STATUS, IS_FEVALS = 0, 1, 2, 3, 4, 5
 IS_SIZE = 6
 
+# Fast-math without the no-NaN/no-inf assumptions, so the divergence checks keep working.
+FASTMATH = {"nsz", "arcp", "contract", "reassoc"}
+
 STATUS_OK = 0
 STATUS_NONFINITE = 1
 STATUS_ECCENTRICITY = 2
@@ -72,94 +78,154 @@ def next_knot_after(t, kt):
     return kt[i]
 
 
+@njit(cache=True, fastmath=FASTMATH)
+def bearing_force(x, y, vx, vy, omega, fp):
+    """Force (N) of one bearing on its journal: Capone film plus bushing contact, or the linear support."""
+    if fp[FP_BEARING_MODEL] == 0.0:
+        fx, fy = capone_force(x, y, vx, vy, omega, fp[FP_MU], fp[FP_R], fp[FP_L], fp[FP_C], fp[FP_EPSMAX])
+        if fp[FP_BUSHING] != 0.0:
+            bx, by = bushing_contact_force(x, y, vx, vy, fp[FP_C], fp[FP_BUSH_ONSET], fp[FP_BUSH_K],
+                                           fp[FP_BUSH_C])
+            fx += bx
+            fy += by
+        return fx, fy
+    return linear_bearing_force(x, y, vx, vy, fp[FP_KLIN], fp[FP_CLIN])
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def stator_force(x, y, vx, vy, omega, fp):
+    """Rub force (N) and friction torque (N m) at the rub node; zero when rub is disabled."""
+    if fp[FP_RUB_ON] == 0.0:
+        return 0.0, 0.0, 0.0
+    fx, fy, mz, _pn, _pen = rub_force(x, y, vx, vy, omega, fp[FP_RUB_DELTA], fp[FP_RUB_K], fp[FP_RUB_F],
+                                      fp[FP_RUB_ALPHA], fp[FP_RUB_R2], fp[FP_RUB_VEPS])
+    return fx, fy, mz
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def node_force(k, x, y, vx, vy, omega, fp):
+    """Force of boundary node k (0, 1: bearings; 2: rub) and the torque (rub only)."""
+    if k < 2:
+        fx, fy = bearing_force(x, y, vx, vy, omega, fp)
+        return fx, fy, 0.0
+    return stator_force(x, y, vx, vy, omega, fp)
+
+
 @njit(cache=True)
+def rub_series(x, y, vx, vy, omega, fp, pn, pen, mz):
+    """Rub normal force, penetration and torque for arrays of rub-node states (ground truth output)."""
+    for i in range(x.shape[0]):
+        if fp[FP_RUB_ON] == 0.0:
+            pn[i] = pen[i] = mz[i] = 0.0
+            continue
+        _, _, m, p_n, p = rub_force(x[i], y[i], vx[i], vy[i], omega[i], fp[FP_RUB_DELTA], fp[FP_RUB_K],
+                                    fp[FP_RUB_F], fp[FP_RUB_ALPHA], fp[FP_RUB_R2], fp[FP_RUB_VEPS])
+        pn[i] = p_n
+        pen[i] = p
+        mz[i] = m
+
+
+@njit(cache=True, fastmath=FASTMATH)
 def boundary_forces(qb, vb, omega, fp, out):
     """Fill out[0:6] with the bearing and rub forces and return the rub torque M_z."""
-    for k in range(2):
-        x, y, vx, vy = qb[2 * k], qb[2 * k + 1], vb[2 * k], vb[2 * k + 1]
-        if fp[FP_BEARING_MODEL] == 0.0:
-            fx, fy = capone_force(x, y, vx, vy, omega, fp[FP_MU], fp[FP_R], fp[FP_L], fp[FP_C], fp[FP_EPSMAX])
-            if fp[FP_BUSHING] != 0.0:
-                bx, by = bushing_contact_force(x, y, vx, vy, fp[FP_C], fp[FP_BUSH_ONSET], fp[FP_BUSH_K],
-                                               fp[FP_BUSH_C])
-                fx += bx
-                fy += by
-        else:
-            fx, fy = linear_bearing_force(x, y, vx, vy, fp[FP_KLIN], fp[FP_CLIN])
+    mz = 0.0
+    for k in range(3):
+        fx, fy, m = node_force(k, qb[2 * k], qb[2 * k + 1], vb[2 * k], vb[2 * k + 1], omega, fp)
         out[2 * k] = fx
         out[2 * k + 1] = fy
-    mz = 0.0
-    if fp[FP_RUB_ON] != 0.0:
-        fx, fy, mz, _pn, _pen = rub_force(qb[4], qb[5], vb[4], vb[5], omega, fp[FP_RUB_DELTA], fp[FP_RUB_K],
-                                          fp[FP_RUB_F], fp[FP_RUB_ALPHA], fp[FP_RUB_R2], fp[FP_RUB_VEPS])
-        out[4] = fx
-        out[5] = fy
-    else:
-        out[4] = 0.0
-        out[5] = 0.0
+        mz += m
     return mz
 
 
-@njit(cache=True)
-def rhs(t, z, dz, AK, AC, AG, BB, f0, U, um, uph, tz, bidx, fp, kt, kw, kphi, qb, vb, fb):
-    """dz/dt of the reduced model at time t (writes into dz)."""
+@njit(cache=True, fastmath=FASTMATH)
+def linear_matrix(AK, AC, AG, omega, AB):
+    """AB = [AK | AC + Ω AG], so the linear part of the acceleration is one matrix–vector product."""
     n = AK.shape[0]
+    for i in range(n):
+        for j in range(n):
+            AB[i, j] = AK[i, j]
+            AB[i, n + j] = AC[i, j] + omega * AG[i, j]
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def rhs(t, z, dz, AB, om_ref, AG, BB, f0, P, bidx, fp, kt, kw, kphi, qb, vb, fb):
+    """dz/dt of the lateral model at time t (writes into dz) and the rub torque M_z.
+
+    ``AB = linear_matrix(..., om_ref)``; off ``om_ref`` (inside a ramp step) Ω AG is corrected.
+    """
+    n = AB.shape[0]
+    nz = 2 * n
     omega, domega, phi = speed_at(t, kt, kw, kphi)
     for j in range(6):
         qb[j] = z[bidx[j]]
         vb[j] = z[n + bidx[j]]
     mz = boundary_forces(qb, vb, omega, fp, fb)
     ramp = fp[FP_RAMP_TERM] != 0.0
+    dw = omega - om_ref
     for i in range(n):
         dz[i] = z[n + i]
-        acc = f0[i] + tz[i] * mz
-        for j in range(n):
-            acc -= AK[i, j] * z[j] + (AC[i, j] + omega * AG[i, j]) * z[n + j]
+        acc = 0.0
+        for j in range(nz):
+            acc += AB[i, j] * z[j]
+        if dw != 0.0:
+            # Off the reference speed (inside a ramp step) the gyroscopic term needs its own product.
+            g = 0.0
+            for j in range(n):
+                g += AG[i, j] * z[n + j]
+            acc += dw * g
+        acc = f0[i] - acc
         for j in range(6):
             acc += BB[i, j] * fb[j]
         dz[n + i] = acc
-    # Unbalance: mass centre at (x + e cos(φ+β), y + e sin(φ+β)) (MODEL.md §6.1).
-    for d in range(um.shape[0]):
-        c = np.cos(phi + uph[d])
-        s = np.sin(phi + uph[d])
-        fx = um[d] * omega * omega * c
-        fy = um[d] * omega * omega * s
-        if ramp:
-            fx += um[d] * domega * s
-            fy -= um[d] * domega * c
-        for i in range(n):
-            dz[n + i] += U[i, 2 * d] * fx + U[i, 2 * d + 1] * fy
+    # Unbalance, all disks at once: a = Ω² (cos φ Pc + sin φ Ps) + Ω̇ (sin φ Pc − cos φ Ps) (MODEL.md §6.1,
+    # mass centre at (x + e cos(φ+β), y + e sin(φ+β))); the ramp term is optional.
+    c = np.cos(phi)
+    s = np.sin(phi)
+    w2 = omega * omega
+    ac = w2 * c
+    as_ = w2 * s
+    if ramp:
+        ac += domega * s
+        as_ -= domega * c
+    for i in range(n):
+        dz[n + i] += ac * P[i, 0] + as_ * P[i, 1]
+    return mz
 
 
-@njit(cache=True)
-def boundary_jacobian(t, z, AK, bidx, fp, kt, kw, kphi, qb, vb, fb, fb2, dfq, dfv):
-    """Forward-difference Jacobian of the 6 boundary forces (and torque in row 6) w.r.t. q_b and v_b."""
-    n = AK.shape[0]
-    omega, _, _ = speed_at(t, kt, kw, kphi)
-    for j in range(6):
-        qb[j] = z[bidx[j]]
-        vb[j] = z[n + bidx[j]]
-    mz0 = boundary_forces(qb, vb, omega, fp, fb)
+@njit(cache=True, fastmath=FASTMATH)
+def boundary_jacobian(omega, qb, vb, fp, dfq, dfv, dfw, with_omega):
+    """Forward-difference Jacobian of each boundary node's force law.
+
+    Each law depends only on its own node's (x, y, ẋ, ẏ) and on Ω, so the Jacobian is block diagonal:
+    dfq[k, r, c] = ∂F_r/∂q_c and dfv[k, r, c] = ∂F_r/∂v_c for node k, rows r = (Fx, Fy), columns
+    c = (x, y); dfw[k, r] = ∂F_r/∂Ω (only computed ``with_omega``, i.e. on a ramp, where it is used).
+    """
     dq = 1e-7 * fp[FP_C]
     dv = 1e-7 * fp[FP_C] * max(omega, 10.0)
-    for j in range(6):
-        keep = qb[j]
-        qb[j] = keep + dq
-        mz = boundary_forces(qb, vb, omega, fp, fb2)
-        qb[j] = keep
-        for i in range(6):
-            dfq[i, j] = (fb2[i] - fb[i]) / dq
-        dfq[6, j] = (mz - mz0) / dq
-        keep = vb[j]
-        vb[j] = keep + dv
-        mz = boundary_forces(qb, vb, omega, fp, fb2)
-        vb[j] = keep
-        for i in range(6):
-            dfv[i, j] = (fb2[i] - fb[i]) / dv
-        dfv[6, j] = (mz - mz0) / dv
+    dw = 1e-7 * max(omega, 10.0)
+    for k in range(3):
+        x, y, vx, vy = qb[2 * k], qb[2 * k + 1], vb[2 * k], vb[2 * k + 1]
+        f0x, f0y, _ = node_force(k, x, y, vx, vy, omega, fp)
+        for c in range(2):
+            if c == 0:
+                fx, fy, _ = node_force(k, x + dq, y, vx, vy, omega, fp)
+            else:
+                fx, fy, _ = node_force(k, x, y + dq, vx, vy, omega, fp)
+            dfq[k, 0, c] = (fx - f0x) / dq
+            dfq[k, 1, c] = (fy - f0y) / dq
+            if c == 0:
+                fx, fy, _ = node_force(k, x, y, vx + dv, vy, omega, fp)
+            else:
+                fx, fy, _ = node_force(k, x, y, vx, vy + dv, omega, fp)
+            dfv[k, 0, c] = (fx - f0x) / dv
+            dfv[k, 1, c] = (fy - f0y) / dv
+        if with_omega:
+            fx, fy, _ = node_force(k, x, y, vx, vy, omega + dw, fp)
+            dfw[k, 0] = (fx - f0x) / dw
+            dfw[k, 1] = (fy - f0y) / dw
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FASTMATH)
 def lu_factor(W, piv):
     """In-place LU with partial pivoting; returns False if singular."""
     n = W.shape[0]
@@ -188,9 +254,9 @@ def lu_factor(W, piv):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=FASTMATH)
 def lu_solve(W, piv, b):
-    """Solve W x = b in place given `lu_factor` output."""
+    """Solve W x = b in place given `lu_factor` output (column-oriented substitutions: axpy inner loops)."""
     n = W.shape[0]
     for k in range(n):
         p = piv[k]
@@ -198,19 +264,53 @@ def lu_solve(W, piv, b):
             tmp = b[k]
             b[k] = b[p]
             b[p] = tmp
-    for i in range(n):
-        acc = b[i]
-        for j in range(i):
-            acc -= W[i, j] * b[j]
-        b[i] = acc
-    for i in range(n - 1, -1, -1):
-        acc = b[i]
-        for j in range(i + 1, n):
-            acc -= W[i, j] * b[j]
-        b[i] = acc / W[i, i]
+    for j in range(n):
+        bj = b[j]
+        for i in range(j + 1, n):
+            b[i] -= W[i, j] * bj
+    for j in range(n - 1, -1, -1):
+        b[j] /= W[j, j]
+        bj = b[j]
+        for i in range(j):
+            b[i] -= W[i, j] * bj
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def torsion_accel(theta, dtheta, mz, tw2, tc, tg, out):
+    """Modal torsional acceleration θ̈_k = −ω_k² θ_k − 2ζ_kω_k θ̇_k + g_k M_z."""
+    for k in range(theta.shape[0]):
+        out[k] = -tw2[k] * theta[k] - tc[k] * dtheta[k] + tg[k] * mz
 
 
 @njit(cache=True)
+def torsion_step(theta, dtheta, h, m0, m1, tw2, tc, tg):
+    """Advance each torsional mode exactly over h for a torque varying linearly from m0 to m1 (in place).
+
+    θ̈ + c θ̇ + ω² θ = g (m0 + (m1 − m0) s/h): particular solution A + B s plus the homogeneous solution on
+    the (possibly complex) roots λ1,2 of λ² + c λ + ω² = 0.
+    """
+    for k in range(theta.shape[0]):
+        w2, c, g = tw2[k], tc[k], tg[k]
+        slope = g * (m1 - m0) / h
+        B = slope / w2
+        A = (g * m0 - c * B) / w2
+        y0 = theta[k] - A
+        v0 = dtheta[k] - B
+        disc = complex(c * c - 4.0 * w2)
+        root = np.sqrt(disc)
+        if abs(root) < 1e-9 * np.sqrt(w2):
+            root = complex(1e-9 * np.sqrt(w2))  # critically damped: split the double root slightly
+        l1 = 0.5 * (-c + root)
+        l2 = 0.5 * (-c - root)
+        c1 = (v0 - l2 * y0) / (l1 - l2)
+        c2 = y0 - c1
+        e1 = np.exp(l1 * h)
+        e2 = np.exp(l2 * h)
+        theta[k] = (c1 * e1 + c2 * e2).real + A + B * h
+        dtheta[k] = (c1 * l1 * e1 + c2 * l2 * e2).real + B
+
+
+@njit(cache=True, fastmath=FASTMATH)
 def hermite(z0, f0, z1, f1, h, theta, out):
     """Cubic Hermite interpolant of (z, ż) between two steps at fraction theta of the step."""
     t2 = theta * theta
@@ -240,22 +340,46 @@ def _phase_crossing(t0, t1, target, kt, kw, kphi):
     return 0.5 * (a + b)
 
 
-@njit(cache=True)
-def advance(z, fz, zp, fzp, ts, ist, AK, AC, AG, BB, f0, U, um, uph, tz, bidx, fp, kt, kw, kphi,
+@njit(cache=True, fastmath=FASTMATH)
+def _emit(zp, fzp, z, fz, tqp, tqdp, tq, tqd, ta_p, ta, h, theta, out, row):
+    """Hermite-interpolate lateral and torsional state at fraction theta of the last step into out[row].
+
+    out[row] = [q_lat, q_tors, v_lat, v_tors] (the reduced-model coordinate order). Takes the row index
+    rather than a row view: creating a view per sample costs more than the interpolation itself.
+    """
+    n = z.shape[0] // 2
+    nt = tq.shape[0]
+    t2 = theta * theta
+    t3 = t2 * theta
+    h00 = 2 * t3 - 3 * t2 + 1
+    h10 = (t3 - 2 * t2 + theta) * h
+    h01 = -2 * t3 + 3 * t2
+    h11 = (t3 - t2) * h
+    for i in range(n):
+        out[row, i] = h00 * zp[i] + h10 * fzp[i] + h01 * z[i] + h11 * fz[i]
+        out[row, n + nt + i] = h00 * zp[n + i] + h10 * fzp[n + i] + h01 * z[n + i] + h11 * fz[n + i]
+    for k in range(nt):
+        out[row, n + k] = h00 * tqp[k] + h10 * tqdp[k] + h01 * tq[k] + h11 * tqd[k]
+        out[row, 2 * n + nt + k] = h00 * tqdp[k] + h10 * ta_p[k] + h01 * tqd[k] + h11 * ta[k]
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def advance(z, fz, zp, fzp, tors, ts, ist, AK, AC, AG, BB, f0, P, bidx, fp, tw2, tc, tg, kt, kw, kphi,
             tab_a, tab_c, tab_m, tab_e, tab_alpha, tab_gi, tab_newf, gamma, elo, scale,
             fs, sample_end, out, kp_t, kp_z, stats):
-    """Integrate until every probe sample with index < sample_end has been produced.
+    """Integrate until every output sample with index < sample_end has been produced.
 
     Samples lie on the absolute grid k/fs and come from the Hermite interpolant between steps; the steps
     themselves never depend on where a chunk ends, so results do not depend on chunk length.
 
     Parameters (arrays are updated in place)
     ----------------------------------------
-    z, fz : current state and its derivative at ts[TS_T]; zp, fzp: the same at the previous step.
+    z, fz : lateral state and its derivative at ts[TS_T]; zp, fzp: the same at the previous step.
+    tors : (6, nt) torsional modal state, rows [θ, θ̇, θ̈] now and the same at the previous step.
     ts, ist : float and integer solver state (see TS_* and IS_*).
-    out : (≥ sample_end − ist[IS_NEXT_SAMPLE], 2n) probe-sample buffer.
-    kp_t, kp_z : once-per-revolution (keyphasor, φ = 2πk) times and states found during this call.
-    stats : float buffer: [0] max journal eccentricity ratio seen on steps.
+    out : (≥ sample_end − ist[IS_NEXT_SAMPLE], 2(n + nt)) sample buffer, rows as in `_emit`.
+    kp_t, kp_z : once-per-revolution (keyphasor, φ = 2πk) instants and states found during this call.
+    stats : float buffer: [0] max journal eccentricity ratio seen at steps, [1] rub torque at ts[TS_T].
 
     Returns
     -------
@@ -272,17 +396,20 @@ def advance(z, fz, zp, fzp, ts, ist, AK, AC, AG, BB, f0, U, um, uph, tz, bidx, f
     znew = np.empty(nz)
     err = np.empty(nz)
     rq = np.empty(n)
+    tmp = np.empty(nz)
     W = np.empty((n, n))
+    AB = np.empty((n, 2 * n))
     Jq = np.empty((n, n))
     Jv = np.empty((n, n))
     piv = np.empty(n, dtype=np.int64)
     qb = np.empty(6)
     vb = np.empty(6)
     fb = np.empty(6)
-    fb2 = np.empty(6)
-    dfq = np.empty((7, 6))
-    dfv = np.empty((7, 6))
-    tmp = np.empty(nz)
+    dfq = np.empty((3, 2, 2))
+    dfv = np.empty((3, 2, 2))
+    dfw = np.empty((3, 2))
+    tq, tqd, tqa = tors[0], tors[1], tors[2]
+    tqp, tqdp, tqap = tors[3], tors[4], tors[5]
     rtol = fp[FP_RTOL]
     clear = fp[FP_C]
     n_out = 0
@@ -293,50 +420,66 @@ def advance(z, fz, zp, fzp, ts, ist, AK, AC, AG, BB, f0, U, um, uph, tz, bidx, f
         # Emit every sample that the last accepted step [tp, t] covers.
         t = ts[TS_T]
         tp = ts[TS_TPREV]
+        hh = t - tp
         while ist[IS_NEXT_SAMPLE] < sample_end:
             tk = ist[IS_NEXT_SAMPLE] / fs
             if tk > t:
                 break
-            hh = t - tp
             theta = 1.0 if hh <= 0.0 else (tk - tp) / hh
-            hermite(zp, fzp, z, fz, hh, theta, out[n_out])
+            _emit(zp, fzp, z, fz, tqp, tqdp, tq, tqd, tqap, tqa, hh, theta, out, n_out)
             n_out += 1
             ist[IS_NEXT_SAMPLE] += 1
         if ist[IS_NEXT_SAMPLE] >= sample_end:
             return n_out, n_kp
 
-        # One adaptive step from t.
-        omega, _, phi0 = speed_at(t, kt, kw, kphi)
+        # One adaptive step from t; never across a knot of the speed profile (Ω̇ jumps there).
+        omega, domega, phi0 = speed_at(t, kt, kw, kphi)
         h_max = 2.0 * np.pi / max(omega, 1.0) / fp[FP_STEPS_PER_REV]
         h = min(ts[TS_H], h_max)
         t_knot = next_knot_after(t, kt)
         if t + h > t_knot:
             h = t_knot - t
-        # Jacobian blocks at (t, z): Jq = ∂a/∂q, Jv = ∂a/∂v.
-        boundary_jacobian(t, z, AK, bidx, fp, kt, kw, kphi, qb, vb, fb, fb2, dfq, dfv)
+        # Jacobian blocks at (t, z): Jq = ∂a/∂q, Jv = ∂a/∂v; forces act through BB's columns.
+        for j in range(6):
+            qb[j] = z[bidx[j]]
+            vb[j] = z[n + bidx[j]]
+        boundary_jacobian(omega, qb, vb, fp, dfq, dfv, dfw, domega != 0.0)
+        linear_matrix(AK, AC, AG, omega, AB)
         for i in range(n):
             for j in range(n):
-                Jq[i, j] = -AK[i, j]
-                Jv[i, j] = -(AC[i, j] + omega * AG[i, j])
-            for jb in range(6):
-                col = bidx[jb]
-                aq = tz[i] * dfq[6, jb]
-                av = tz[i] * dfv[6, jb]
-                for ib in range(6):
-                    aq += BB[i, ib] * dfq[ib, jb]
-                    av += BB[i, ib] * dfv[ib, jb]
-                Jq[i, col] += aq
-                Jv[i, col] += av
-        # ∂f/∂t by a forward difference inside the step (speed profile kinks are step boundaries).
-        dt_fd = max(1e-6 * h, 1e-12 * max(1.0, abs(t)))
-        rhs(t + dt_fd, z, F2, AK, AC, AG, BB, f0, U, um, uph, tz, bidx, fp, kt, kw, kphi, qb, vb, fb)
-        for i in range(nz):
-            dfdt[i] = (F2[i] - fz[i]) / dt_fd
-        ist[IS_FEVALS] += 1
+                Jq[i, j] = -AB[i, j]
+                Jv[i, j] = -AB[i, n + j]
+            for k in range(3):
+                bx = BB[i, 2 * k]
+                by = BB[i, 2 * k + 1]
+                for c in range(2):
+                    col = bidx[2 * k + c]
+                    Jq[i, col] += bx * dfq[k, 0, c] + by * dfq[k, 1, c]
+                    Jv[i, col] += bx * dfv[k, 0, c] + by * dfv[k, 1, c]
+        # ∂f/∂t at fixed state: the unbalance rotates, and on a ramp Ω̇ changes gyroscopics and film forces.
+        for i in range(n):
+            dfdt[i] = 0.0
+            acc = 0.0
+            if domega != 0.0:
+                for j in range(n):
+                    acc -= AG[i, j] * z[n + j]
+                for k in range(3):
+                    acc += BB[i, 2 * k] * dfw[k, 0] + BB[i, 2 * k + 1] * dfw[k, 1]
+                acc *= domega
+            dfdt[n + i] = acc
+        ramp3 = 3.0 if fp[FP_RAMP_TERM] != 0.0 else 2.0
+        cs = np.cos(phi0)
+        sn = np.sin(phi0)
+        w3 = omega * omega * omega
+        dc = ramp3 * omega * domega * cs - w3 * sn
+        ds = ramp3 * omega * domega * sn + w3 * cs
+        for i in range(n):
+            dfdt[n + i] += dc * P[i, 0] + ds * P[i, 1]
 
+        en = 0.0
         while True:
             if h < fp[FP_H_MIN]:
-                ist[IS_STATUS] = 3
+                ist[IS_STATUS] = STATUS_STEP_TOO_SMALL
                 return n_out, n_kp
             c = 1.0 / (gamma * h)
             # Second-order structure: (cI − J)[kq; kv] = [r1; r2] ⇔ (c²I − cJv − Jq) kv = c r2 + Jq r1.
@@ -357,15 +500,14 @@ def advance(z, fz, zp, fzp, ts, ist, AK, AC, AG, BB, f0, U, um, uph, tz, bidx, f
                         for j in range(st):
                             acc += tab_a[st, j] * K[j, i]
                         Y[i] = acc
-                    rhs(t + tab_alpha[st] * h, Y, F, AK, AC, AG, BB, f0, U, um, uph, tz, bidx, fp, kt, kw,
-                        kphi, qb, vb, fb)
+                    rhs(t + tab_alpha[st] * h, Y, F, AB, omega, AG, BB, f0, P, bidx, fp, kt, kw, kphi, qb, vb,
+                        fb)
                     ist[IS_FEVALS] += 1
                 for i in range(nz):
                     acc = F[i] + tab_gi[st] * h * dfdt[i]
                     for j in range(st):
                         acc += tab_c[st, j] / h * K[j, i]
                     tmp[i] = acc
-                # r1 = tmp[:n], r2 = tmp[n:]
                 for i in range(n):
                     acc = c * tmp[n + i]
                     for j in range(n):
@@ -375,6 +517,8 @@ def advance(z, fz, zp, fzp, ts, ist, AK, AC, AG, BB, f0, U, um, uph, tz, bidx, f
                 for i in range(n):
                     K[st, n + i] = rq[i]
                     K[st, i] = (tmp[i] + rq[i]) / c
+            finite = True
+            en = 0.0
             for i in range(nz):
                 acc = z[i]
                 e = 0.0
@@ -382,14 +526,10 @@ def advance(z, fz, zp, fzp, ts, ist, AK, AC, AG, BB, f0, U, um, uph, tz, bidx, f
                     acc += tab_m[j] * K[j, i]
                     e += tab_e[j] * K[j, i]
                 znew[i] = acc
-                err[i] = e
-            en = 0.0
-            finite = True
-            for i in range(nz):
-                if not np.isfinite(znew[i]):
+                if not np.isfinite(acc):
                     finite = False
-                sc = rtol * (scale[i] + max(abs(z[i]), abs(znew[i])))
-                en += (err[i] / sc) ** 2
+                sc = rtol * (scale[i] + max(abs(z[i]), abs(acc)))
+                en += (e / sc) ** 2
             en = np.sqrt(en / nz)
             if not finite or not np.isfinite(en):
                 h *= 0.25
@@ -402,9 +542,9 @@ def advance(z, fz, zp, fzp, ts, ist, AK, AC, AG, BB, f0, U, um, uph, tz, bidx, f
 
         # Accept.
         t_new = t + h
-        if t_new > t_knot - 1e-15 * max(1.0, t_knot) and t_knot < np.inf:
+        if t_knot < np.inf and t_new > t_knot - 1e-15 * max(1.0, t_knot):
             t_new = t_knot
-        rhs(t_new, znew, F2, AK, AC, AG, BB, f0, U, um, uph, tz, bidx, fp, kt, kw, kphi, qb, vb, fb)
+        mz1 = rhs(t_new, znew, F2, AB, omega, AG, BB, f0, P, bidx, fp, kt, kw, kphi, qb, vb, fb)
         ist[IS_FEVALS] += 1
         for i in range(nz):
             zp[i] = z[i]
@@ -413,6 +553,14 @@ def advance(z, fz, zp, fzp, ts, ist, AK, AC, AG, BB, f0, U, um, uph, tz, bidx, f
             fz[i] = F2[i]
             if not np.isfinite(F2[i]):
                 ist[IS_STATUS] = STATUS_NONFINITE
+        for k in range(tq.shape[0]):
+            tqp[k] = tq[k]
+            tqdp[k] = tqd[k]
+            tqap[k] = tqa[k]
+        torsion_step(tq, tqd, t_new - t, stats[1], mz1, tw2, tc, tg)
+        torsion_accel(tq, tqd, mz1, tw2, tc, tg, tqa)
+        stats[1] = mz1
+        hh = t_new - t
         ts[TS_TPREV] = t
         ts[TS_T] = t_new
         ist[IS_STEPS] += 1
@@ -428,10 +576,9 @@ def advance(z, fz, zp, fzp, ts, ist, AK, AC, AG, BB, f0, U, um, uph, tz, bidx, f
         # Step-size proposal: PI controller (Gustafsson) on accepted steps.
         en = max(en, 1e-10)
         fac = safety * en ** (-0.7 / elo) * ts[TS_ERR_OLD] ** (0.4 / elo)
-        fac = min(5.0, max(0.2, fac))
         ts[TS_ERR_OLD] = en
-        ts[TS_H_OLD] = h
-        ts[TS_H] = h * fac
+        ts[TS_H_OLD] = hh
+        ts[TS_H] = hh * min(5.0, max(0.2, fac))
         # Keyphasor / Poincaré instants φ = 2π k within the step.
         _, _, phi1 = speed_at(t_new, kt, kw, kphi)
         while n_kp < kp_t.shape[0]:
@@ -440,8 +587,7 @@ def advance(z, fz, zp, fzp, ts, ist, AK, AC, AG, BB, f0, U, um, uph, tz, bidx, f
                 break
             if target >= phi0:
                 tk = _phase_crossing(t, t_new, target, kt, kw, kphi)
-                theta = (tk - t) / h
-                hermite(zp, fzp, z, fz, h, theta, kp_z[n_kp])
+                _emit(zp, fzp, z, fz, tqp, tqdp, tq, tqd, tqap, tqa, hh, (tk - t) / hh, kp_z, n_kp)
                 kp_t[n_kp] = tk
                 n_kp += 1
             ist[IS_NEXT_REV] += 1

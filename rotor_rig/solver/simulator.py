@@ -31,9 +31,10 @@ class SimState:
     fz: np.ndarray
     z_prev: np.ndarray
     fz_prev: np.ndarray
+    torsion: np.ndarray
     ts: np.ndarray
     ist: np.ndarray
-    max_eccentricity_ratio: float
+    stats: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -120,12 +121,17 @@ class Simulator:
         if profile.max_rpm() > sc.max_speed_rpm:
             raise ConfigError("speed", profile.max_rpm(), f"at most solver.max_speed_rpm = {sc.max_speed_rpm:g} rpm")
         self._pack(reduced, steps_per_rev_min if steps_per_rev_min is not None else sc.steps_per_rev_min)
-        n = reduced.n
-        z0 = np.zeros(2 * n)
-        z0[:n] = self.static_reduced_state(start_rpm)
+        nl = self._nl
+        z0 = np.zeros(2 * nl)
+        z0[:nl] = self.static_reduced_state(start_rpm)[:nl]
         self._z = z0
-        self._fz = np.empty(2 * n)
-        self._eval_rhs(profile.knots_t[0], self._z, self._fz)
+        self._fz = np.empty(2 * nl)
+        self._stats = np.zeros(2)
+        self._stats[1] = self._eval_rhs(profile.knots_t[0], self._z, self._fz)
+        nt = reduced.n - nl
+        self._tors = np.zeros((6, nt))  # starts untwisted: θ = θ̇ = 0, θ̈ from the initial rub torque
+        self._tors[2] = self._tg * self._stats[1]
+        self._tors[5] = self._tors[2]
         self._zp = self._z.copy()
         self._fzp = self._fz.copy()
         self._ts = np.zeros(kn.TS_SIZE)
@@ -135,38 +141,40 @@ class Simulator:
         self._ist = np.zeros(kn.IS_SIZE, dtype=np.int64)
         self._ist[kn.IS_NEXT_SAMPLE] = int(np.ceil(profile.knots_t[0] * self.fs_hz - 1e-9))
         self._ist[kn.IS_NEXT_REV] = int(np.floor(profile.knots_phase[0] / (2 * np.pi))) + 1
-        self._stats = np.zeros(1)
         self.stats = SolverStats()
 
     # -- set-up --------------------------------------------------------------------------------------
     def _pack(self, red: ReducedModel, steps_per_rev: float) -> None:
         cfg = red.model.config
         b, r = cfg.bearing, cfg.rub
-        Minv = np.linalg.inv(red.M)
-        n = red.n
-        self._AK = np.ascontiguousarray(Minv @ red.K)
-        self._AC = np.ascontiguousarray(Minv @ red.C)
-        self._AG = np.ascontiguousarray(Minv @ red.G)
-        B = np.zeros((n, 6))
+        nl = red.n_lateral
+        lat = slice(0, nl)
+        tor = slice(nl, red.n)
+        # The lateral block is what the Rosenbrock kernel integrates; torsion is one-way coupled (MODEL.md
+        # §6.4) and advanced mode by mode (M_tt = I for mass-normalised modes).
+        Minv = np.linalg.inv(red.M[lat, lat])
+        self._AK = np.ascontiguousarray(Minv @ red.K[lat, lat])
+        self._AC = np.ascontiguousarray(Minv @ red.C[lat, lat])
+        self._AG = np.ascontiguousarray(Minv @ red.G[lat, lat])
+        self._nl = nl
         bidx = np.asarray(red.bidx, dtype=np.int64)
+        B = np.zeros((nl, 6))
         for j in range(6):
-            B[bidx[j], j] = 1.0
-        if bidx[4] in bidx[:4]:
-            B[:, 4:] = 0.0
-            for j in (4, 5):
-                B[bidx[j], j] = 1.0  # rub on a bearing node: forces add on the same coordinate
+            B[bidx[j], j] = 1.0  # a rub node that is also a bearing node adds onto the same coordinate
         self._BB = np.ascontiguousarray(Minv @ B)
         self._bidx = bidx
-        self._f0 = Minv @ red.f_gravity
-        nd = len(red.model.unbalances)
-        U = np.zeros((n, 2 * nd))
-        for d, u in enumerate(red.model.unbalances):
-            U[:, 2 * d] = Minv @ red.physical(u.node, X)
-            U[:, 2 * d + 1] = Minv @ red.physical(u.node, Y)
-        self._U = U
-        self._um = np.array([u.moment for u in red.model.unbalances])
-        self._uph = np.array([u.phase_rad for u in red.model.unbalances])
-        self._tz = Minv @ rub_torque_input(red)
+        self._f0 = Minv @ red.f_gravity[lat]
+        # Pc, Ps: the unbalance of all disks combined, so the kernel needs one sin/cos of φ per call.
+        P = np.zeros((nl, 2))
+        for u in red.model.unbalances:
+            ux, uy = Minv @ red.physical(u.node, X)[lat], Minv @ red.physical(u.node, Y)[lat]
+            cb, sb = np.cos(u.phase_rad), np.sin(u.phase_rad)
+            P[:, 0] += u.moment * (cb * ux + sb * uy)
+            P[:, 1] += u.moment * (-sb * ux + cb * uy)
+        self._P = P
+        self._tw2 = np.ascontiguousarray(np.diag(red.K[tor, tor]))
+        self._tc = np.ascontiguousarray(np.diag(red.C[tor, tor]))
+        self._tg = np.ascontiguousarray(rub_torque_input(red)[tor])
         fp = np.zeros(kn.FP_SIZE)
         fp[kn.FP_BEARING_MODEL] = 0.0 if b.model == "capone" else 1.0
         fp[kn.FP_MU], fp[kn.FP_R], fp[kn.FP_L], fp[kn.FP_C] = b.viscosity, b.radius, b.length, b.clearance
@@ -186,21 +194,17 @@ class Simulator:
         fp[kn.FP_DIVERGENCE_EPS] = cfg.solver.divergence_eps
         fp[kn.FP_H_MIN] = 1e-10
         self._fp = fp
-        # Error scale: each coordinate's typical amplitude, so the tolerance is relative to the motion
-        # it can have rather than to its (often near-zero) current value.
+        # Error scale: each coordinate's typical amplitude, so the tolerance is relative to the motion it
+        # can have rather than to its (often near-zero) current value. Boundary coordinates: the bearing
+        # clearance; modes: the amplitude that moves some node by one clearance; velocities: that times Ω.
         T = red.T
-        scale = np.empty(2 * n)
-        lat_rows = red.model.lateral
-        tors_rows = red.model.torsional
+        trans = red.model.lateral[np.isin(red.model.lateral % 5, (X, Y))]
         w_ref = max(float(self._profile.knots_omega.max()), 100.0)
-        for k in range(n):
-            if k < red.n_lateral:
-                amp = np.abs(T[lat_rows, k][::2]).max()  # translational rows (x, y of each node)
-                typ = b.clearance / max(amp, 1e-12) if k >= 6 else b.clearance
-            else:
-                typ = 1e-5 / max(np.abs(T[tors_rows, k]).max(), 1e-12)
+        scale = np.empty(2 * nl)
+        for k in range(nl):
+            typ = b.clearance / max(np.abs(T[trans, k]).max(), 1e-12) if k >= 6 else b.clearance
             scale[k] = typ
-            scale[n + k] = typ * w_ref
+            scale[nl + k] = typ * w_ref
         self._scale = scale
 
     def static_reduced_state(self, speed_rpm: float) -> np.ndarray:
@@ -225,11 +229,14 @@ class Simulator:
         eta[:n_lat] = solve_with_prescribed(red.K[:n_lat, :n_lat], red.f_gravity[:n_lat], prescribed)
         return eta
 
-    def _eval_rhs(self, t: float, z: np.ndarray, dz: np.ndarray) -> None:
+    def _eval_rhs(self, t: float, z: np.ndarray, dz: np.ndarray) -> float:
+        """Lateral dz/dt at (t, z) into dz; returns the rub torque."""
         p = self._profile
-        kn.rhs(t, z, dz, self._AK, self._AC, self._AG, self._BB, self._f0, self._U, self._um, self._uph,
-               self._tz, self._bidx, self._fp, p.knots_t, p.knots_omega, p.knots_phase, np.empty(6), np.empty(6),
-               np.empty(6))
+        omega = float(p.omega(t))
+        AB = np.empty((self._nl, 2 * self._nl))
+        kn.linear_matrix(self._AK, self._AC, self._AG, omega, AB)
+        return kn.rhs(t, z, dz, AB, omega, self._AG, self._BB, self._f0, self._P, self._bidx, self._fp,
+                      p.knots_t, p.knots_omega, p.knots_phase, np.empty(6), np.empty(6), np.empty(6))
 
     # -- stepping --------------------------------------------------------------------------------------
     @property
@@ -275,8 +282,8 @@ class Simulator:
         rej0 = int(self._ist[kn.IS_REJECTED])
         wall0 = time.perf_counter()
         got, got_kp = kn.advance(
-            self._z, self._fz, self._zp, self._fzp, self._ts, self._ist, self._AK, self._AC, self._AG, self._BB,
-            self._f0, self._U, self._um, self._uph, self._tz, self._bidx, self._fp, p.knots_t, p.knots_omega,
+            self._z, self._fz, self._zp, self._fzp, self._tors, self._ts, self._ist, self._AK, self._AC, self._AG,
+            self._BB, self._f0, self._P, self._bidx, self._fp, self._tw2, self._tc, self._tg, p.knots_t, p.knots_omega,
             p.knots_phase, tab.a, tab.c, tab.m, tab.e, tab.alpha, tab.gamma_i, tab.new_f, tab.gamma,
             tab.error_order, self._scale, self.fs_hz, k0 + n_samples, out, kp_t, kp_z, self._stats)
         wall = time.perf_counter() - wall0
@@ -304,7 +311,7 @@ class Simulator:
     def snapshot(self) -> SimState:
         """A copy of the full integrator state."""
         return SimState(self.t_s, self._z.copy(), self._fz.copy(), self._zp.copy(), self._fzp.copy(),
-                        self._ts.copy(), self._ist.copy(), float(self._stats[0]))
+                        self._tors.copy(), self._ts.copy(), self._ist.copy(), self._stats.copy())
 
     def restore(self, state: SimState) -> None:
         """Resume from a `snapshot` (same model and profile)."""
@@ -314,10 +321,56 @@ class Simulator:
         self._fzp[:] = state.fz_prev
         self._ts[:] = state.ts
         self._ist[:] = state.ist
-        self._stats[0] = state.max_eccentricity_ratio
+        self._tors[:] = state.torsion
+        self._stats[:] = state.stats
+
+    def set_lateral_state(self, q: np.ndarray, v: np.ndarray) -> None:
+        """Replace the lateral reduced coordinates and velocities (e.g. an initial condition for a test)."""
+        nl = self._nl
+        q = np.asarray(q, dtype=float)
+        v = np.asarray(v, dtype=float)
+        if q.shape != (nl,) or v.shape != (nl,):
+            raise ValueError(f"lateral state must have {nl} coordinates and {nl} velocities")
+        self._z[:nl] = q
+        self._z[nl:] = v
+        self._stats[1] = self._eval_rhs(self._ts[kn.TS_T], self._z, self._fz)
+        self._zp[:] = self._z
+        self._fzp[:] = self._fz
+        self._ts[kn.TS_TPREV] = self._ts[kn.TS_T]
 
     # -- outputs ---------------------------------------------------------------------------------------
     def node_xy(self, chunk: Chunk, node: int) -> tuple[np.ndarray, np.ndarray]:
         """Physical x, y (m) of 1-based ``node`` at the chunk's samples."""
         red = self.reduced
         return chunk.q @ red.physical(node, X), chunk.q @ red.physical(node, Y)
+
+    def node_vxy(self, chunk: Chunk, node: int) -> tuple[np.ndarray, np.ndarray]:
+        """Physical velocities ẋ, ẏ (m/s) of 1-based ``node`` at the chunk's samples."""
+        red = self.reduced
+        return chunk.v @ red.physical(node, X), chunk.v @ red.physical(node, Y)
+
+    def eccentricity_ratios(self, chunk: Chunk) -> np.ndarray:
+        """Journal eccentricity ratio e/C of each bearing at the samples, shape (N, 2)."""
+        b = self._bidx
+        C = self.reduced.model.config.bearing.clearance
+        return np.stack([np.hypot(chunk.q[:, b[0]], chunk.q[:, b[1]]),
+                         np.hypot(chunk.q[:, b[2]], chunk.q[:, b[3]])], axis=1) / C
+
+    def contact(self, chunk: Chunk) -> RubState:
+        """Ground-truth rub state at the rub node for each sample (MODEL.md §8)."""
+        b = self._bidx
+        q, v = chunk.q, chunk.v
+        pn, pen, mz = np.empty(len(q)), np.empty(len(q)), np.empty(len(q))
+        kn.rub_series(q[:, b[4]].copy(), q[:, b[5]].copy(), v[:, b[4]].copy(), v[:, b[5]].copy(),
+                      chunk.speed_rad_s, self._fp, pn, pen, mz)
+        return RubState(in_contact=pen > 0.0, normal_force_n=pn, penetration_m=pen, friction_torque_nm=mz)
+
+
+@dataclass(frozen=True)
+class RubState:
+    """Rub contact per sample: contact flag, normal force (N), penetration (m), friction torque (N m)."""
+
+    in_contact: np.ndarray
+    normal_force_n: np.ndarray
+    penetration_m: np.ndarray
+    friction_torque_nm: np.ndarray
