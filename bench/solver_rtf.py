@@ -1,0 +1,159 @@
+"""Solver benchmark: real-time factor on one core, with the orbit error against a converged reference.
+
+For each case the default solver settings (one setting for all cases, no per-case tuning) run 150
+transient and then 64 timed revolutions from the static equilibrium. The reference is the same run at a
+10× tighter tolerance and a 10× smaller maximum step. Orbit error: max |x − x_ref| of Disk 2 over the
+timed window divided by the orbit size ptp(x_ref); radius error: relative error of the max Disk-2
+radius. The baseline is the naive full FE model under scipy's RK45 (bench/naive.py), run in the same
+process so the ratio is meaningful on a noisy machine.
+
+Run: ``NUMBA_NUM_THREADS=1 python -m bench`` (or ``rotor-rig bench``); ``--quick`` shortens every run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from rotor_rig.config import load_config
+from rotor_rig.model import build_model
+from rotor_rig.reduced_model import reduce_model
+from rotor_rig.solver.simulator import Simulator
+from rotor_rig.speed import SpeedProfile
+
+from .naive import full_model_rtf
+
+
+@dataclass(frozen=True)
+class Case:
+    name: str
+    speed_rpm: float
+    overrides: tuple[str, ...] = ()
+    whirl: bool = False
+
+
+CASES = (
+    Case("5200 rpm nominal", 5200.0),
+    Case("3750 rpm heavy rub near the critical", 3750.0),
+    Case("6500 rpm oil whirl, e = 0.05 mm", 6500.0, ("disk1.eccentricity=5e-5", "disk2.eccentricity=5e-5"), True),
+)
+
+
+def _run(case: Case, transient_revs: int, revs: int, repeats: int = 1, **solver) -> dict:
+    cfg = load_config(overrides=list(case.overrides))
+    sim = Simulator(reduce_model(build_model(cfg)), SpeedProfile.constant(case.speed_rpm), **solver)
+    t_rev = 60.0 / case.speed_rpm
+    sim.advance(transient_revs * t_rev)
+    best = np.inf
+    x = y = None
+    state = sim.snapshot()
+    steps = 0
+    for _ in range(repeats):
+        sim.restore(state)
+        s0 = sim.stats.steps
+        wall = time.perf_counter()
+        chunk = sim.advance(revs * t_rev)
+        best = min(best, time.perf_counter() - wall)
+        steps = sim.stats.steps - s0
+        x, y = sim.node_xy(chunk, cfg.rub.node)
+    return {"x": x, "y": y, "rtf": revs * t_rev / best, "steps_per_rev": steps / revs}
+
+
+def subsynchronous_line(x: np.ndarray, speed_rpm: float, fs_hz: float) -> tuple[float, float]:
+    """Order and amplitude (m) of the largest line between 0.3X and 0.7X (Hann window)."""
+    w = np.hanning(len(x))
+    amp = np.abs(np.fft.rfft((x - x.mean()) * w)) * 2 / w.sum()
+    order = np.fft.rfftfreq(len(x), 1 / fs_hz) / (speed_rpm / 60.0)
+    band = (order > 0.3) & (order < 0.7)
+    k = np.argmax(np.where(band, amp, 0.0))
+    return float(order[k]), float(amp[k])
+
+
+def time_to_first_chunk() -> float:
+    """Wall time of a fresh process from start to its first 10-ms chunk (numba cache warm)."""
+    code = ("import time; t0 = time.perf_counter()\n"
+            "from rotor_rig.config import load_config\nfrom rotor_rig.model import build_model\n"
+            "from rotor_rig.reduced_model import reduce_model\nfrom rotor_rig.solver.simulator import Simulator\n"
+            "from rotor_rig.speed import SpeedProfile\n"
+            "s = Simulator(reduce_model(build_model(load_config())), SpeedProfile.constant(5200))\n"
+            "s.advance(0.01); print(time.perf_counter() - t0)")
+    subprocess.run([sys.executable, "-c", code], check=True, capture_output=True)  # fills the cache
+    t0 = time.perf_counter()
+    subprocess.run([sys.executable, "-c", code], check=True, capture_output=True)
+    return time.perf_counter() - t0
+
+
+def run(quick: bool = False) -> dict:
+    """Run every case; return the figures as a dict (see module docstring)."""
+    transient, revs = (60, 32) if quick else (150, 64)
+    cfg = load_config()
+    defaults = {"rtol": cfg.solver.rtol, "steps_per_rev_min": cfg.solver.steps_per_rev_min,
+                "method": cfg.solver.method}
+    tight = {"rtol": defaults["rtol"] / 10, "steps_per_rev_min": defaults["steps_per_rev_min"] * 10}
+    results = []
+    for case in CASES:
+        fast = _run(case, transient, revs, repeats=1 if quick else 3)
+        ref = _run(case, transient, revs, **tight)
+        size = float(np.ptp(ref["x"]))
+        r = {
+            "case": case.name,
+            "speed_rpm": case.speed_rpm,
+            "rtf": fast["rtf"],
+            "steps_per_rev": fast["steps_per_rev"],
+            "orbit_error": float(np.abs(fast["x"] - ref["x"]).max() / size),
+            "radius_error": float(abs(np.hypot(fast["x"], fast["y"]).max() / np.hypot(ref["x"], ref["y"]).max()
+                                      - 1)),
+            "reference_rtf": ref["rtf"],
+        }
+        if case.whirl:
+            fs = cfg.solver.probe_rate_hz
+            o, a = subsynchronous_line(fast["x"], case.speed_rpm, fs)
+            o_ref, a_ref = subsynchronous_line(ref["x"], case.speed_rpm, fs)
+            r.update(whirl_order=o, whirl_order_ref=o_ref, whirl_amplitude_error=abs(a / a_ref - 1))
+        results.append(r)
+    baseline = full_model_rtf(build_model(cfg), 5200.0, 0.005 if quick else 0.02)
+    out = {
+        "solver": defaults,
+        "numba_threads": os.environ.get("NUMBA_NUM_THREADS", "unset"),
+        "cases": results,
+        "baseline": {"name": f"full FE model ({baseline['dof']} DOF), scipy RK45, 5200 rpm", **baseline},
+        "speedup_vs_baseline_5200": results[0]["rtf"] / baseline["rtf"],
+        "time_to_first_chunk_s": time_to_first_chunk(),
+    }
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="rotor-rig bench", description=__doc__.splitlines()[0])
+    ap.add_argument("--json", action="store_true", help="print the figures as JSON")
+    ap.add_argument("--quick", action="store_true", help="shorter runs (for tests)")
+    args = ap.parse_args(argv)
+    res = run(quick=args.quick)
+    if args.json:
+        print(json.dumps(res, indent=2))
+        return 0
+    s = res["solver"]
+    print(f"solver: {s['method']}, rtol {s['rtol']:g}, h_max = T_rev/{s['steps_per_rev_min']}, "
+          f"NUMBA_NUM_THREADS={res['numba_threads']}")
+    b = res["baseline"]
+    print(f"baseline: {b['name']}: RTF {b['rtf']:.4f} ({b['steps_per_rev']:.0f} steps/rev)")
+    print(f"{'case':40s} {'RTF':>7s} {'x baseline':>11s} {'steps/rev':>9s} {'orbit err':>10s} {'radius err':>10s}")
+    for r in res["cases"]:
+        print(f"{r['case']:40s} {r['rtf']:7.1f} {r['rtf'] / b['rtf']:10.0f}x {r['steps_per_rev']:9.1f} "
+              f"{r['orbit_error']:10.1e} {r['radius_error']:10.1e}")
+        if "whirl_order" in r:
+            print(f"{'':40s} sub-synchronous line {r['whirl_order']:.4f}X (reference {r['whirl_order_ref']:.4f}X), "
+                  f"amplitude error {r['whirl_amplitude_error']:.1e}")
+    print(f"fresh process to first 10-ms chunk (numba cache warm): {res['time_to_first_chunk_s']:.2f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
