@@ -42,8 +42,8 @@ def full_model_rtf(model: RotorModel, speed_rpm: float, duration_s: float, rtol:
         q, v = z[:n], z[n:]
         f = fg.copy()
         for ix, iy in bear:
-            fx, fy = capone_force(q[ix], q[iy], v[ix], v[iy], omega, b.viscosity, b.radius, b.length, b.clearance,
-                                  b.eps_max)
+            fx, fy = capone_force(q[ix], q[iy], v[ix], v[iy], omega, b.viscosity, b.radius, b.length,
+                                  b.clearance, b.eps_max)
             bx, by = bushing_contact_force(q[ix], q[iy], v[ix], v[iy], b.clearance, b.bushing_onset,
                                            b.bushing_stiffness, b.bushing_damping)
             f[ix] += fx + bx

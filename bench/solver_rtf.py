@@ -42,7 +42,8 @@ class Case:
 CASES = (
     Case("5200 rpm nominal", 5200.0),
     Case("3750 rpm heavy rub near the critical", 3750.0),
-    Case("6500 rpm oil whirl, e = 0.05 mm", 6500.0, ("disk1.eccentricity=5e-5", "disk2.eccentricity=5e-5"), True),
+    Case("6500 rpm oil whirl, e = 0.05 mm", 6500.0,
+         ("disk1.eccentricity=5e-5", "disk2.eccentricity=5e-5"), whirl=True),
 )
 
 
@@ -80,7 +81,8 @@ def time_to_first_chunk() -> float:
     """Wall time of a fresh process from start to its first 10-ms chunk (numba cache warm)."""
     code = ("import time; t0 = time.perf_counter()\n"
             "from rotor_rig.config import load_config\nfrom rotor_rig.model import build_model\n"
-            "from rotor_rig.reduced_model import reduce_model\nfrom rotor_rig.solver.simulator import Simulator\n"
+            "from rotor_rig.reduced_model import reduce_model\n"
+            "from rotor_rig.solver.simulator import Simulator\n"
             "from rotor_rig.speed import SpeedProfile\n"
             "s = Simulator(reduce_model(build_model(load_config())), SpeedProfile.constant(5200))\n"
             "s.advance(0.01); print(time.perf_counter() - t0)")
@@ -102,14 +104,14 @@ def run(quick: bool = False) -> dict:
         fast = _run(case, transient, revs, repeats=1 if quick else 3)
         ref = _run(case, transient, revs, **tight)
         size = float(np.ptp(ref["x"]))
+        r_fast, r_ref = np.hypot(fast["x"], fast["y"]).max(), np.hypot(ref["x"], ref["y"]).max()
         r = {
             "case": case.name,
             "speed_rpm": case.speed_rpm,
             "rtf": fast["rtf"],
             "steps_per_rev": fast["steps_per_rev"],
             "orbit_error": float(np.abs(fast["x"] - ref["x"]).max() / size),
-            "radius_error": float(abs(np.hypot(fast["x"], fast["y"]).max() / np.hypot(ref["x"], ref["y"]).max()
-                                      - 1)),
+            "radius_error": float(abs(r_fast / r_ref - 1)),
             "reference_rtf": ref["rtf"],
         }
         if case.whirl:
@@ -144,12 +146,14 @@ def main(argv: list[str] | None = None) -> int:
           f"NUMBA_NUM_THREADS={res['numba_threads']}")
     b = res["baseline"]
     print(f"baseline: {b['name']}: RTF {b['rtf']:.4f} ({b['steps_per_rev']:.0f} steps/rev)")
-    print(f"{'case':40s} {'RTF':>7s} {'x baseline':>11s} {'steps/rev':>9s} {'orbit err':>10s} {'radius err':>10s}")
+    print(f"{'case':40s} {'RTF':>7s} {'x baseline':>11s} {'steps/rev':>9s} {'orbit err':>10s} "
+          f"{'radius err':>10s}")
     for r in res["cases"]:
         print(f"{r['case']:40s} {r['rtf']:7.1f} {r['rtf'] / b['rtf']:10.0f}x {r['steps_per_rev']:9.1f} "
               f"{r['orbit_error']:10.1e} {r['radius_error']:10.1e}")
         if "whirl_order" in r:
-            print(f"{'':40s} sub-synchronous line {r['whirl_order']:.4f}X (reference {r['whirl_order_ref']:.4f}X), "
+            print(f"{'':40s} sub-synchronous line {r['whirl_order']:.4f}X "
+                  f"(reference {r['whirl_order_ref']:.4f}X), "
                   f"amplitude error {r['whirl_amplitude_error']:.1e}")
     print(f"fresh process to first 10-ms chunk (numba cache warm): {res['time_to_first_chunk_s']:.2f} s")
     return 0

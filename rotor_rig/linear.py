@@ -45,7 +45,8 @@ def bearing_states(model: RotorModel, speed_rpm: float) -> list[BearingState]:
                                     c * np.eye(2)))
             continue
         if speed_rpm <= 0:
-            raise ConfigError("--speed-rpm", speed_rpm, "the oil film needs a speed > 0 rpm (capone bearings)")
+            raise ConfigError("--speed-rpm", speed_rpm,
+                              "the oil film needs a speed > 0 rpm (capone bearings)")
         omega = speed_rpm * RPM
         eq = capone_static_equilibrium(w, omega, b.viscosity, b.radius, b.length, b.clearance)
         K, C = linearized_coefficients(eq.x, eq.y, omega, b.viscosity, b.radius, b.length, b.clearance,

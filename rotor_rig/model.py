@@ -116,7 +116,7 @@ class RotorModel:
         mom_x = self.f_gravity[2::5]  # consistent nodal moments about x
         z1, z2 = self.z[n1 - 1], self.z[n2 - 1]
         W = -fy.sum()
-        # Moment about the first bearing of the applied loads: Σ F_y (z − z1) − Σ M_x (θx moment = −dy/dz sense).
+        # Virtual rigid rotation y = α (z − z1), θx = −α about the first bearing: Σ F_y (z − z1) − Σ M_x.
         moment = (fy * (self.z - z1)).sum() - mom_x.sum()
         r2 = -moment / (z2 - z1)
         return np.array([W - r2, r2])

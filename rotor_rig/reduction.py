@@ -28,7 +28,7 @@ class CraigBampton:
     T : numpy.ndarray
         n_full × n_reduced transformation; columns ordered [boundary DOFs..., fixed-interface modes...].
     boundary : numpy.ndarray
-        Indices (into the full matrices passed in) of the boundary DOFs, in the order of the first columns of T.
+        Indices (into the full matrices passed in) of the boundary DOFs, in the order of T's first columns.
     mode_frequencies_hz : numpy.ndarray
         Fixed-interface natural frequencies of the kept modes (Hz).
     """
@@ -78,4 +78,5 @@ def craig_bampton(M: np.ndarray, K: np.ndarray, boundary: np.ndarray, cutoff_hz:
     T[boundary, np.arange(nb)] = 1.0
     T[np.ix_(interior, np.arange(nb))] = psi
     T[np.ix_(interior, np.arange(nb, nb + nm))] = phi
-    return CraigBampton(_readonly(T), boundary.copy(), _readonly(np.sqrt(np.maximum(w2[keep], 0)) / (2 * np.pi)))
+    f_hz = np.sqrt(np.maximum(w2[keep], 0.0)) / (2 * np.pi)
+    return CraigBampton(_readonly(T), boundary.copy(), _readonly(f_hz))

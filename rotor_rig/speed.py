@@ -89,15 +89,16 @@ class SpeedProfile:
         elif start_rpm is not None:
             speed = start_rpm
         else:
-            raise ConfigError("--profile", first, "a profile must start with a hold segment (or give a start speed)")
+            raise ConfigError("--profile", first,
+                              "a profile must start with a hold segment (or give a start speed)")
         t = 0.0
         ts, ws = [0.0], [speed]
         for seg in segments:
             if isinstance(seg, Hold):
                 if seg.speed_rpm != speed:
-                    # A hold at a new speed is a step change: make it a very fast ramp is unphysical, reject.
+                    # A hold at a new speed would be a step change in speed: infinite acceleration.
                     raise ConfigError("--profile", f"hold:{seg.speed_rpm:g}",
-                                      f"a hold must be at the current speed ({speed:g} rpm); use a ramp first")
+                                      f"a hold must be at the current speed ({speed:g} rpm); ramp first")
                 t += seg.duration_s
             else:
                 dt = abs(seg.target_rpm - speed) / seg.rate_rpm_per_s

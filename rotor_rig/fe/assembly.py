@@ -40,7 +40,8 @@ def assemble_shaft(
     M = np.zeros((n, n))
     K = np.zeros((n, n))
     G = np.zeros((n, n))
-    Me, Ke, Ge = shaft_element_matrices(youngs_modulus, shear_modulus, density, diameter, element_length, kappa)
+    Me, Ke, Ge = shaft_element_matrices(youngs_modulus, shear_modulus, density, diameter, element_length,
+                                        kappa)
     for e in range(n_elements):
         idx = np.arange(DOF_PER_NODE * e, DOF_PER_NODE * e + 10)
         block = np.ix_(idx, idx)

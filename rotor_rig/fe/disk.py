@@ -9,7 +9,8 @@ from __future__ import annotations
 import numpy as np
 
 
-def disk_matrices(mass: float, polar_inertia: float, diametral_inertia: float) -> tuple[np.ndarray, np.ndarray]:
+def disk_matrices(mass: float, polar_inertia: float,
+                  diametral_inertia: float) -> tuple[np.ndarray, np.ndarray]:
     """Mass and gyroscopic matrices of a rigid disk.
 
     Parameters

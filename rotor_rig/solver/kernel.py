@@ -7,7 +7,8 @@ keeps the integrator state between chunks.
 Lateral state z = [q, v] (2n, n lateral reduced coordinates). Acceleration (MODEL.md §10, premultiplied
 by M⁻¹):
 
-    a = −AK q − (AC + Ω AG) v + f0 + Ω² (cos φ Pc + sin φ Ps) + Ω̇ (sin φ Pc − cos φ Ps) + BB · F_b(q_b, v_b, Ω)
+    a = −AK q − (AC + Ω AG) v + f0 + Ω² (cos φ Pc + sin φ Ps) + Ω̇ (sin φ Pc − cos φ Ps)
+        + BB · F_b(q_b, v_b, Ω)
 
 F_b stacks the journal forces of the two bearings and the rub force (6 components) acting on the boundary
 coordinates ``bidx``. The torsional modes are driven one-way by the rub friction torque M_z (MODEL.md §6.4)
@@ -394,7 +395,6 @@ def advance(z, fz, zp, fzp, tors, ts, ist, AK, AC, AG, BB, f0, P, bidx, fp, tw2,
     F2 = np.empty(nz)
     dfdt = np.empty(nz)
     znew = np.empty(nz)
-    err = np.empty(nz)
     rq = np.empty(n)
     tmp = np.empty(nz)
     W = np.empty((n, n))

@@ -116,10 +116,11 @@ class Simulator:
         self._profile = profile
         start_rpm = float(profile.knots_omega[0] / RPM)
         if cfg.bearing.model == "capone" and start_rpm < sc.min_speed_rpm:
-            raise ConfigError("speed", start_rpm,
-                              f"the oil film needs a start speed >= solver.min_speed_rpm = {sc.min_speed_rpm:g} rpm")
+            raise ConfigError("speed", start_rpm, "the oil film needs a start speed >= solver.min_speed_rpm"
+                                                  f" = {sc.min_speed_rpm:g} rpm")
         if profile.max_rpm() > sc.max_speed_rpm:
-            raise ConfigError("speed", profile.max_rpm(), f"at most solver.max_speed_rpm = {sc.max_speed_rpm:g} rpm")
+            raise ConfigError("speed", profile.max_rpm(),
+                              f"at most solver.max_speed_rpm = {sc.max_speed_rpm:g} rpm")
         self._pack(reduced, steps_per_rev_min if steps_per_rev_min is not None else sc.steps_per_rev_min)
         nl = self._nl
         z0 = np.zeros(2 * nl)
@@ -208,7 +209,7 @@ class Simulator:
         self._scale = scale
 
     def static_reduced_state(self, speed_rpm: float) -> np.ndarray:
-        """Reduced coordinates of the static equilibrium at ``speed_rpm`` (journals at their §9.4 positions)."""
+        """Reduced coordinates of the static equilibrium at ``speed_rpm`` (journals as in MODEL.md §9.4)."""
         red = self.reduced
         model = red.model
         q_full = static_deflection(model, speed_rpm)
@@ -221,9 +222,8 @@ class Simulator:
             eta[:n_lat] = np.linalg.solve((red.K + Kb)[:n_lat, :n_lat], red.f_gravity[:n_lat])
             return eta
         # CB is exact in statics: prescribe the bearing coordinates, solve for the rest.
-        prescribed = {int(red.bidx[j]): float(q_full[dof(node, k)])
-                      for j, (node, k) in enumerate([(model.bearing_nodes[0], X), (model.bearing_nodes[0], Y),
-                                                     (model.bearing_nodes[1], X), (model.bearing_nodes[1], Y)])}
+        journal_dofs = [(nd, k) for nd in model.bearing_nodes for k in (X, Y)]
+        prescribed = {int(red.bidx[j]): float(q_full[dof(nd, k)]) for j, (nd, k) in enumerate(journal_dofs)}
         eta = np.zeros(red.n)
         n_lat = red.n_lateral
         eta[:n_lat] = solve_with_prescribed(red.K[:n_lat, :n_lat], red.f_gravity[:n_lat], prescribed)
@@ -282,10 +282,11 @@ class Simulator:
         rej0 = int(self._ist[kn.IS_REJECTED])
         wall0 = time.perf_counter()
         got, got_kp = kn.advance(
-            self._z, self._fz, self._zp, self._fzp, self._tors, self._ts, self._ist, self._AK, self._AC, self._AG,
-            self._BB, self._f0, self._P, self._bidx, self._fp, self._tw2, self._tc, self._tg, p.knots_t, p.knots_omega,
-            p.knots_phase, tab.a, tab.c, tab.m, tab.e, tab.alpha, tab.gamma_i, tab.new_f, tab.gamma,
-            tab.error_order, self._scale, self.fs_hz, k0 + n_samples, out, kp_t, kp_z, self._stats)
+            self._z, self._fz, self._zp, self._fzp, self._tors, self._ts, self._ist, self._AK, self._AC,
+            self._AG, self._BB, self._f0, self._P, self._bidx, self._fp, self._tw2, self._tc, self._tg,
+            p.knots_t, p.knots_omega, p.knots_phase, tab.a, tab.c, tab.m, tab.e, tab.alpha, tab.gamma_i,
+            tab.new_f, tab.gamma, tab.error_order, self._scale, self.fs_hz, k0 + n_samples, out, kp_t, kp_z,
+            self._stats)
         wall = time.perf_counter() - wall0
         status = int(self._ist[kn.IS_STATUS])
         if status != kn.STATUS_OK:
