@@ -195,17 +195,19 @@ def campbell(model: RotorModel, speeds_rpm: Sequence[float], *, n_modes: int = 8
 
 def critical_speeds(model: RotorModel, speed_range_rpm: tuple[float, float] = (200.0, 12000.0), *,
                     order: float = 1.0, n_grid: int = 120, damped: bool = True,
-                    max_frequency_hz: float = 2000.0) -> list[dict]:
+                    max_frequency_hz: float = 2000.0, max_damping_ratio: float = 0.3) -> list[dict]:
     """Speeds where a forward lateral mode crosses the ``order``·X line of the Campbell diagram.
 
-    Sign changes of f_k(Ω) − order·Ω/2π on a grid over the forward modes, refined by bisection.
+    Sign changes of f_k(Ω) − order·Ω/2π on a grid over the forward modes, refined by bisection. Modes
+    damped beyond ``max_damping_ratio`` are not resonances one can run into (the b·K-overdamped FE modes,
+    split by gyroscopics, would otherwise register as crossings), so they are left out.
     """
     lo, hi = speed_range_rpm
     grid = np.linspace(lo, hi, n_grid)
 
     def forward(s: float) -> list[float]:
         return [m.frequency_hz for m in modes(model, s, damped=damped, max_frequency_hz=max_frequency_hz)
-                if m.whirl == "forward"]
+                if m.whirl == "forward" and m.damping_ratio < max_damping_ratio]
 
     table = [forward(s) for s in grid]
     n_fw = min(len(t) for t in table)

@@ -570,7 +570,8 @@ def advance(z, fz, zp, fzp, tors, ts, ist, AK, AC, AG, BB, f0, P, bidx, fp, tw2,
             ecc = np.sqrt(z[bidx[2 * k]] ** 2 + z[bidx[2 * k + 1]] ** 2) / clear
             if ecc > stats[0]:
                 stats[0] = ecc
-            if ecc > fp[FP_DIVERGENCE_EPS]:
+            # The clearance bounds the journal only for a film bearing; a linear support has no wall.
+            if ecc > fp[FP_DIVERGENCE_EPS] and fp[FP_BEARING_MODEL] == 0.0:
                 ist[IS_STATUS] = STATUS_ECCENTRICITY
                 return n_out, n_kp
         # Step-size proposal: PI controller (Gustafsson) on accepted steps.

@@ -118,7 +118,8 @@ class Simulator:
         if cfg.bearing.model == "capone" and start_rpm < sc.min_speed_rpm:
             raise ConfigError("speed", start_rpm, "the oil film needs a start speed >= solver.min_speed_rpm"
                                                   f" = {sc.min_speed_rpm:g} rpm")
-        if profile.max_rpm() > sc.max_speed_rpm:
+        # Compared with a relative margin: rpm → rad/s → rpm does not round-trip exactly.
+        if profile.max_rpm() > sc.max_speed_rpm * (1 + 1e-12):
             raise ConfigError("speed", profile.max_rpm(),
                               f"at most solver.max_speed_rpm = {sc.max_speed_rpm:g} rpm")
         self._pack(reduced, steps_per_rev_min if steps_per_rev_min is not None else sc.steps_per_rev_min)
@@ -221,7 +222,8 @@ class Simulator:
             eta = np.zeros(red.n)
             eta[:n_lat] = np.linalg.solve((red.K + Kb)[:n_lat, :n_lat], red.f_gravity[:n_lat])
             return eta
-        # CB is exact in statics: prescribe the bearing coordinates, solve for the rest.
+        # Prescribe the journal coordinates, solve the reduced statics for the rest. Exact at the boundary
+        # DOFs; at interior nodes the 2-kHz basis misses ~1e-3 of the gravity sag (tests/validation).
         journal_dofs = [(nd, k) for nd in model.bearing_nodes for k in (X, Y)]
         prescribed = {int(red.bidx[j]): float(q_full[dof(nd, k)]) for j, (nd, k) in enumerate(journal_dofs)}
         eta = np.zeros(red.n)

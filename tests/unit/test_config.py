@@ -108,7 +108,7 @@ def test_preset_matches_model_md(cfg: RigConfig) -> None:
     assert cfg.gravity.g == 9.81
     assert cfg.reduction.cutoff_hz == 2000.0
     v = cfg.solver
-    assert (v.method, v.rtol, v.steps_per_rev_min, v.probe_rate_hz) == ("rodas4", 1e-2, 64, 25600.0)
+    assert (v.method, v.rtol, v.steps_per_rev_min, v.probe_rate_hz) == ("rodas4", 1e-2, 32, 25600.0)
     assert (v.min_speed_rpm, v.max_speed_rpm, v.divergence_eps) == (100.0, 12000.0, 1.2)
 
 
