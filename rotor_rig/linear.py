@@ -158,6 +158,8 @@ def modes(model: RotorModel, speed_rpm: float, *, max_frequency_hz: float = 2000
             if f > max_frequency_hz:
                 continue
             zeta = float(-lk.real / abs(lk))
+            if zeta > 0.999:
+                continue  # numerically split real (overdamped) root, not an oscillating mode
             if part == "lateral":
                 full = np.zeros(model.n_dof, dtype=complex)
                 full[lat] = vec[:n, k]

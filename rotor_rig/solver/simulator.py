@@ -251,6 +251,20 @@ class Simulator:
         return self._profile
 
     @property
+    def phase_rad(self) -> float:
+        """Shaft phase φ at the time of the next output sample (rad)."""
+        return float(self._profile.phase(self.t_s))
+
+    @property
+    def error_scale(self) -> np.ndarray:
+        """Typical amplitude of each lateral state component (the error-control scale), a copy."""
+        return self._scale.copy()
+
+    def lateral_state(self) -> np.ndarray:
+        """Lateral state [q, v] at the integrator's current step (a copy; not at the output time)."""
+        return self._z.copy()
+
+    @property
     def max_eccentricity_ratio(self) -> float:
         """Largest journal eccentricity ratio seen at a step so far."""
         return float(self._stats[0])
