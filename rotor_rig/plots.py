@@ -17,6 +17,7 @@ import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
 
 from .linear import CampbellData
 from .signal.spectrum import order_spectrum
@@ -129,6 +130,9 @@ def plot_poincare(ax: Axes, px: np.ndarray, py: np.ndarray, clearance: float | N
         ax.set_ylim(scale * (cy - half), scale * (cy + half))
     # A square frame was just set; "box" keeps it, where "datalim" would override the limits.
     ax.set_aspect("equal", adjustable="box" if zoom and n else "datalim")
+    # A zoomed frame far from the origin has long tick labels (−1381.25 …): few ticks keep them apart.
+    ax.xaxis.set_major_locator(MaxNLocator(4))
+    ax.yaxis.set_major_locator(MaxNLocator(5))
     ax.set_xlabel(f"x [{unit}]")
     ax.set_ylabel(f"y [{unit}]")
     ax.grid(True, lw=0.3)
