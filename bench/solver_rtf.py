@@ -47,8 +47,9 @@ CASES = (
 )
 
 
-def _run(case: Case, transient_revs: int, revs: int, repeats: int = 1, **solver) -> dict:
-    cfg = load_config(overrides=list(case.overrides))
+def _run(case: Case, transient_revs: int, revs: int, base: tuple[str | None, tuple[str, ...]],
+         repeats: int = 1, **solver) -> dict:
+    cfg = load_config(base[0], list(base[1]) + list(case.overrides))
     sim = Simulator(reduce_model(build_model(cfg)), SpeedProfile.constant(case.speed_rpm), **solver)
     t_rev = 60.0 / case.speed_rpm
     sim.advance(transient_revs * t_rev)
@@ -92,17 +93,18 @@ def time_to_first_chunk() -> float:
     return time.perf_counter() - t0
 
 
-def run(quick: bool = False) -> dict:
-    """Run every case; return the figures as a dict (see module docstring)."""
+def run(quick: bool = False, config: str | None = None, overrides: tuple[str, ...] = ()) -> dict:
+    """Run every case on the base configuration (``config`` file plus ``overrides``); return the figures."""
     transient, revs = (60, 32) if quick else (150, 64)
-    cfg = load_config()
+    base = (config, tuple(overrides))
+    cfg = load_config(config, list(overrides))
     defaults = {"rtol": cfg.solver.rtol, "steps_per_rev_min": cfg.solver.steps_per_rev_min,
                 "method": cfg.solver.method}
     tight = {"rtol": defaults["rtol"] / 10, "steps_per_rev_min": defaults["steps_per_rev_min"] * 10}
     results = []
     for case in CASES:
-        fast = _run(case, transient, revs, repeats=1 if quick else 3)
-        ref = _run(case, transient, revs, **tight)
+        fast = _run(case, transient, revs, base, repeats=1 if quick else 3)
+        ref = _run(case, transient, revs, base, **tight)
         size = float(np.ptp(ref["x"]))
         r_fast, r_ref = np.hypot(fast["x"], fast["y"]).max(), np.hypot(ref["x"], ref["y"]).max()
         r = {
@@ -136,8 +138,11 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="rotor-rig bench", description=__doc__.splitlines()[0])
     ap.add_argument("--json", action="store_true", help="print the figures as JSON")
     ap.add_argument("--quick", action="store_true", help="shorter runs (for tests)")
+    ap.add_argument("--config", default=None, help="base configuration TOML for every case")
+    ap.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                    help="override of the base configuration (repeatable)")
     args = ap.parse_args(argv)
-    res = run(quick=args.quick)
+    res = run(quick=args.quick, config=args.config, overrides=tuple(args.overrides))
     if args.json:
         print(json.dumps(res, indent=2))
         return 0

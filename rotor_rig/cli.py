@@ -321,11 +321,6 @@ def _import_bench() -> ModuleType:
 
 
 def _cmd_bench(args: argparse.Namespace, cfg: RigConfig | None) -> int:
-    if args.config is not None or args.overrides:
-        # The benchmark's cases fix their own configurations; ignoring the flags silently would mislead.
-        given = [f"--config {args.config}"] if args.config is not None else []
-        raise ConfigError("--config/--set", " ".join(given + [f"--set {t}" for t in args.overrides]),
-                          "none: bench runs its own fixed cases (bench/solver_rtf.py)")
     try:
         bench = _import_bench()
     except ImportError as exc:
@@ -333,7 +328,10 @@ def _cmd_bench(args: argparse.Namespace, cfg: RigConfig | None) -> int:
                             "checkout of the repository that contains bench/solver_rtf.py") from None
     try:
         if hasattr(bench, "main"):
+            # --config/--set become the base configuration of every case (the cases add their own keys).
             flags = (["--json"] if args.json else []) + (["--quick"] if args.quick else [])
+            flags += ["--config", str(args.config)] if args.config is not None else []
+            flags += [f for t in args.overrides for f in ("--set", t)]
             return int(bench.main(flags) or 0)
         if not hasattr(bench, "run"):
             raise RotorRigError("bench/solver_rtf.py defines neither main(argv) nor run(quick)")
@@ -438,8 +436,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             args = build_parser().parse_args(argv)
         except SystemExit as exc:  # --help, --version and usage errors; main returns rather than exits
             return exc.code if isinstance(exc.code, int) else (EXIT_OK if exc.code is None else EXIT_USAGE)
-        # The benchmark brings its own configurations (and rejects --config/--set).
-        cfg = None if args.command == "bench" else load_config(args.config, args.overrides)
+        # Validated here for every command, so bad input exits 2 before any work starts.
+        cfg = load_config(args.config, args.overrides)
         return args.func(args, cfg)
     except ConfigError as exc:
         _fail(f"error: {exc}")

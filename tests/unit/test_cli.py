@@ -249,7 +249,7 @@ def test_run_directories_never_collide(tmp_path: Path, monkeypatch: pytest.Monke
         (["simulate", "--speed-rpm", "5200", "--config", "/nonexistent/rig.toml"], "--config", "TOML file"),
         (["critical", "--speed-range-rpm", "4000", "3000"], "--speed-range-rpm", "LO < HI"),
         (["campbell", "--out", "x.png", "--speed-range-rpm", "0", "3000"], "--speed-range-rpm", "LO > 0"),
-        (["bench", "--set", "rub.clearance=1e-3"], "--set", "none"),
+        (["bench", "--set", "rub.clearance=0"], "rub.clearance", "> 0"),
         (["simulate"], "--speed-rpm", "required"),
         (["no-such-command"], "COMMAND", "choose from"),
     ],
@@ -309,7 +309,8 @@ def test_bench_dispatches_flags(capsys: pytest.CaptureFixture[str], monkeypatch:
     monkeypatch.setitem(sys.modules, "bench.solver_rtf", fake)
     assert run(capsys, "bench", "--json", "--quick")[0] == 0
     assert run(capsys, "bench")[0] == 0
-    assert seen == [["--json", "--quick"], []]
+    assert run(capsys, "bench", "--quick", "--set", "rub.stiffness=2e7")[0] == 0
+    assert seen == [["--json", "--quick"], [], ["--quick", "--set", "rub.stiffness=2e7"]]
 
 
 def test_keyboard_interrupt_exits_130(capsys: pytest.CaptureFixture[str],
