@@ -406,6 +406,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print where things went and the summary as JSON")
     p.set_defaults(func=_cmd_run_default)
 
+    from . import cli_sweep
+
+    cli_sweep.add_parser(sub, common)
+
     p = sub.add_parser("bench", parents=[common],
                        help="solver real-time-factor benchmark (bench/solver_rtf.py)")
     p.add_argument("--json", action="store_true", help="print JSON")

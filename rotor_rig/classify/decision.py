@@ -137,7 +137,7 @@ def classify(poincare_xy: np.ndarray, *, series: np.ndarray | None = None,
              spectrum: tuple[np.ndarray, ...] | None = None, lyapunov: float | None = None,
              contact_fraction: float | None = None, max_radius: float | None = None,
              clearance: float | None = None, tol_rel: float = 1e-3, n_max: int = 16,
-             size_floor: float = 1e-7, seed: int = 0) -> Classification:
+             size_floor: float = 1e-7, orbit_extent: float | None = None, seed: int = 0) -> Classification:
     """Classify a steady response from its Poincaré section and optional extra evidence (MODEL.md §12.5).
 
     Parameters
@@ -157,8 +157,9 @@ def classify(poincare_xy: np.ndarray, *, series: np.ndarray | None = None,
         Fraction of the steady window with the disk in stator contact, in [0, 1].
     max_radius, clearance : float, optional
         Largest Disk-2 radius over the steady window and the radial clearance δ [m]; both or neither.
-    tol_rel, n_max, size_floor : float, int, float
-        Period test settings (:func:`period_n`); ``size_floor`` in the unit of ``poincare_xy``.
+    tol_rel, n_max, size_floor, orbit_extent : float, int, float, float
+        Period test settings (:func:`period_n`), lengths in the unit of ``poincare_xy``; ``orbit_extent`` is
+        the peak-to-peak size of the whole orbit (MODEL.md §12.5's A), recommended whenever known.
     seed : int
         Seed of the 0–1 test's random frequencies.
 
@@ -180,7 +181,7 @@ def classify(poincare_xy: np.ndarray, *, series: np.ndarray | None = None,
     rub, rub_kind = _rub(max_radius, clearance, contact_fraction)
     s = p[:, 0] if series is None else as_series(series, "series", 1, "the 0–1 test")
 
-    n = period_n(p, tol_rel, n_max, size_floor=size_floor)
+    n = period_n(p, tol_rel, n_max, size_floor=size_floor, orbit_extent=orbit_extent)
     if n is not None:
         no_votes = MappingProxyType(dict.fromkeys(("zero_one", "geometry", "lyapunov", "spectrum")))
         return Classification(f"period-{n}", n, None, None, None, lyapunov, None, no_votes, rub, rub_kind,

@@ -87,7 +87,7 @@ def cluster_count(points: np.ndarray, tol: float) -> int:
 
 
 def period_n(points: np.ndarray, tol_rel: float = 1e-3, n_max: int = 16, *,
-             size_floor: float = 1e-7) -> int | None:
+             size_floor: float = 1e-7, orbit_extent: float | None = None) -> int | None:
     """Smallest period n of a sequence of Poincaré points, or None when it is not periodic up to ``n_max``.
 
     n is accepted when max_k ‖P_{k+n} − P_k‖ < tol_P over all k = 1 .. N − n, with tol_P = ``tol_rel``·A and
@@ -107,6 +107,10 @@ def period_n(points: np.ndarray, tol_rel: float = 1e-3, n_max: int = 16, *,
     size_floor : float
         Floor on A in the unit of ``points`` (1e-7 m on the rig; pick the scale of the orbit itself for
         dimensionless data, where a period-1 orbit has A = 0).
+    orbit_extent : float, optional
+        Peak-to-peak size of the whole orbit (not just its section points), in the unit of ``points``. MODEL
+        §12.5's A is the orbit size: without it A comes from the section points, which for a period-1 orbit
+        collapse to the floor and make the tolerance tighter than any integrator's repeatability.
 
     Returns
     -------
@@ -125,7 +129,12 @@ def period_n(points: np.ndarray, tol_rel: float = 1e-3, n_max: int = 16, *,
         raise ValueError(f"tol_rel must be a finite number > 0, got {tol_rel!r}")
     n_max = int(n_max)
     p = as_points(points, "points", 2 * n_max, f"the period test up to n_max = {n_max}")
-    tol = tol_rel * orbit_size(p, size_floor)
+    size = orbit_size(p, size_floor)
+    if orbit_extent is not None:
+        if not (np.isfinite(orbit_extent) and orbit_extent >= 0.0):
+            raise ValueError(f"orbit_extent must be a finite number >= 0, got {orbit_extent!r}")
+        size = max(size, float(orbit_extent))
+    tol = tol_rel * size
     for n in range(1, n_max + 1):
         if np.max(np.linalg.norm(p[n:] - p[:-n], axis=1)) < tol:
             # Once the shift test passes, each phase class is chained within tol, so there are at most n

@@ -1,0 +1,118 @@
+"""``rotor-rig sweep``: bifurcation sweeps over speed, eccentricity, rub gap or rub stiffness (MODEL §12.1).
+
+``rotor-rig sweep speed --start 1000 --stop 8000 --step 20 --out DIR`` (units: rpm, m, m, N/m^1.5; the
+other parameters from ``--config``/``--set``) writes ``DIR/sweep.npz``, ``DIR/sweep.json``,
+``DIR/bifurcation.png`` and, for each ``--show`` value, ``DIR/state_<kind>_<value>.png``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+from pathlib import Path
+
+from .config import RigConfig, validate_speed_rpm
+from .errors import ConfigError
+
+
+def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
+    """Register the ``sweep`` sub-command."""
+    from .sweeps import SWEEP_KINDS
+
+    p = sub.add_parser("sweep", parents=[common], help="bifurcation sweep (Poincaré, spectra, classes)")
+    p.add_argument("kind", choices=list(SWEEP_KINDS), help="swept parameter")
+    p.add_argument("--start", type=float, required=True, help="first value (rpm | m | m | N/m^1.5)")
+    p.add_argument("--stop", type=float, required=True, help="last value, inclusive")
+    p.add_argument("--step", type=float, required=True, help="increment")
+    p.add_argument("--out", type=Path, required=True, metavar="DIR", help="output directory")
+    p.add_argument("--speed-rpm", type=float, default=5200.0, metavar="R",
+                   help="run speed of the non-speed sweeps (rpm, default 5200)")
+    p.add_argument("--transient-revs", type=int, default=150, metavar="N",
+                   help="revolutions discarded per value (default 150)")
+    p.add_argument("--recorded-revs", type=int, default=64, metavar="N",
+                   help="revolutions recorded per value (default 64)")
+    p.add_argument("--chaos-revs", type=int, default=256, metavar="N",
+                   help="revolutions recorded in total for a value that is not periodic (default 256)")
+    p.add_argument("--initial", choices=("continuation", "fixed"), default="continuation",
+                   help="start each value from the previous one, or from the static equilibrium")
+    p.add_argument("--direction", choices=("up", "down", "both"), default="both",
+                   help="continuation direction(s) (default both: exposes hysteresis)")
+    p.add_argument("--lyapunov", choices=("auto", "always", "never"), default="auto",
+                   help="largest Lyapunov exponent: for non-periodic values (auto), all, or none")
+    p.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="local processes (default: all cores)")
+    p.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
+                   help="run on this Dask distributed scheduler instead of local processes")
+    p.add_argument("--show", default="", metavar="V[,V...]",
+                   help="values to draw state plots for (orbit + stator, Poincaré, spectrum)")
+    p.add_argument("--json", action="store_true",
+                   help='print {"values", "classes", "rub_values", "wall_s"} on stdout')
+    p.set_defaults(func=run)
+
+
+def _show_values(text: str) -> list[float]:
+    out = []
+    for part in filter(None, (t.strip() for t in text.split(","))):
+        try:
+            v = float(part)
+        except ValueError:
+            raise ConfigError("--show", part, "comma-separated numbers in the sweep's unit") from None
+        if not math.isfinite(v):
+            raise ConfigError("--show", part, "finite numbers")
+        out.append(v)
+    return out
+
+
+def run(args: argparse.Namespace, cfg: RigConfig) -> int:
+    """Run the sweep, write its files, print the summary."""
+    from .progress import ProgressBar
+    from .sweep_io import save_sweep
+    from .sweep_plots import nearest, plot_bifurcation, plot_state
+    from .sweeps import SweepSpec, run_sweep
+
+    if args.kind != "speed":
+        validate_speed_rpm(args.speed_rpm, cfg, "--speed-rpm")
+    if args.workers is not None and args.workers < 1:
+        raise ConfigError("--workers", args.workers, "an integer >= 1")
+    if args.scheduler is not None and not args.scheduler.startswith("tcp://"):
+        raise ConfigError("--scheduler", args.scheduler, "an address tcp://HOST:PORT")
+    show = _show_values(args.show)
+    directions = ("up", "down") if args.direction == "both" else (args.direction,)
+    spec = SweepSpec.from_range(args.kind, args.start, args.stop, args.step, speed_rpm=args.speed_rpm,
+                                transient_revs=args.transient_revs, recorded_revs=args.recorded_revs,
+                                chaos_revs=max(args.chaos_revs, args.recorded_revs), initial=args.initial,
+                                directions=directions, lyapunov=args.lyapunov)
+    if args.kind == "speed":
+        for v in (spec.values[0], spec.values[-1]):
+            validate_speed_rpm(v, cfg, "--start/--stop")
+            if cfg.bearing.model == "capone" and v < cfg.solver.min_speed_rpm:
+                raise ConfigError("--start", v, "speeds >= solver.min_speed_rpm = "
+                                                f"{cfg.solver.min_speed_rpm:g} rpm (the oil film cannot carry"
+                                                " the rotor below)")
+    elif args.kind in ("gap", "stiffness", "eccentricity"):
+        key = {"gap": "rub.clearance", "stiffness": "rub.stiffness", "eccentricity": "disk1.eccentricity"}
+        for v in (spec.values[0], spec.values[-1]):
+            cfg.with_overrides({key[args.kind]: v})  # same validation as --set
+    bar = ProgressBar(f"{args.kind} sweep")
+    result = run_sweep(cfg, spec, workers=args.workers or os.cpu_count(), scheduler=args.scheduler,
+                       progress=bar)
+    bar.close()
+    args.out.mkdir(parents=True, exist_ok=True)
+    files = list(save_sweep(result, args.out))
+    files.append(plot_bifurcation(args.out / "bifurcation.png", result))
+    for v in show:
+        p = nearest(result.points, v)
+        delta = cfg.rub.clearance if args.kind != "gap" else p.value
+        files.append(plot_state(args.out / f"state_{args.kind}_{p.value:.6g}.png", p, delta,
+                                title=f"{args.kind} = {p.value:.6g} ({p.direction})"))
+    summary = result.summary()
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        classes = ", ".join(f"{k} {v}" for k, v in summary["classes"].items())
+        print(f"{summary['values']} values, {summary['runs']} runs in {summary['wall_s']:.1f} s "
+              f"({result.scheduler}); classes: {classes}; rub at {summary['rub_values']} runs")
+        print(f"wrote {args.out}/: " + ", ".join(f.name for f in files))
+    return 0

@@ -1,0 +1,379 @@
+"""Parameter sweeps for bifurcation diagrams (MODEL.md §12.1–§12.5).
+
+For each value of the swept parameter the rotor runs ``transient_revs`` revolutions, then records
+``recorded_revs`` revolutions: the Disk-2 Poincaré section at the keyphasor phase (φ = 2πk, exact instants
+from the integrator), the order spectrum of Disk-2 x, the last revolutions of the orbit and the rub contact.
+A value whose section is not periodic is recorded for ``chaos_revs`` revolutions in total, so the 0–1 test
+and the Poincaré geometry see enough points, and gets a largest Lyapunov exponent of the revolution map.
+
+Two ways to start each value (recorded in the output):
+
+* ``continuation``: from the previous value's final state, swept upwards and/or downwards, which exposes
+  hysteresis and jumps (the paper most likely did this);
+* ``fixed``: every value from the static equilibrium.
+
+One ``RotorModel`` per process serves all values; each value gets its own `Simulator`. Work is split into
+independent tasks (one per continuation direction, or batches of fixed-start values) that run on local
+processes or on a Dask distributed cluster with identical results.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
+from multiprocessing import get_context
+
+import numpy as np
+
+from .classify import classify, largest_lyapunov
+from .config import RigConfig, config_to_dict
+from .errors import ConfigError, DivergenceError
+from .fe.assembly import X, Y
+from .model import build_model
+from .reduced_model import reduce_model
+from .signal.spectrum import order_spectrum
+from .solver.simulator import Simulator
+from .speed import RPM, SpeedProfile
+
+#: Swept parameter → (unit, config keys it sets). ``speed`` sets the constant run speed.
+SWEEP_KINDS: dict[str, tuple[str, tuple[str, ...]]] = {
+    "speed": ("rpm", ()),
+    "eccentricity": ("m", ("disk1.eccentricity", "disk2.eccentricity")),
+    "gap": ("m", ("rub.clearance",)),
+    "stiffness": ("N/m^1.5", ("rub.stiffness",)),
+}
+POINTS_PER_REV = 64
+ORBIT_REVS = 20
+MAX_ORDER = 5.0
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """What to sweep and how.
+
+    Attributes
+    ----------
+    kind : {"speed", "eccentricity", "gap", "stiffness"}
+    values : tuple of float
+        Parameter values in the sweep's unit (rpm, m, m, N/m^1.5), increasing.
+    speed_rpm : float
+        Run speed for the non-speed sweeps.
+    transient_revs, recorded_revs : int
+        Revolutions discarded, then recorded (Poincaré points, spectrum).
+    chaos_revs : int
+        Total recorded revolutions for a value that is not periodic after ``recorded_revs``.
+    initial : {"continuation", "fixed"}
+    directions : tuple of {"up", "down"}
+        Continuation directions (``fixed`` runs once and reports direction "fixed").
+    lyapunov : {"auto", "always", "never"}
+        ``auto``: only for values that are not periodic.
+    lyapunov_revs : int
+        Revolution-map iterations for the exponent.
+    """
+
+    kind: str
+    values: tuple[float, ...]
+    speed_rpm: float = 5200.0
+    transient_revs: int = 150
+    recorded_revs: int = 64
+    chaos_revs: int = 256
+    initial: str = "continuation"
+    directions: tuple[str, ...] = ("up", "down")
+    lyapunov: str = "auto"
+    lyapunov_revs: int = 100
+
+    def __post_init__(self) -> None:
+        if self.kind not in SWEEP_KINDS:
+            raise ConfigError("sweep", self.kind, f"one of {', '.join(SWEEP_KINDS)}")
+        if len(self.values) < 1 or not np.all(np.isfinite(self.values)):
+            raise ConfigError("--start/--stop/--step", self.values, "at least one finite value")
+        if self.initial not in ("continuation", "fixed"):
+            raise ConfigError("--initial", self.initial, "continuation or fixed")
+        for d in self.directions:
+            if d not in ("up", "down"):
+                raise ConfigError("--direction", d, "up, down or both")
+        if self.transient_revs < 0 or self.recorded_revs < 16 or self.chaos_revs < self.recorded_revs:
+            raise ConfigError("--recorded-revs", self.recorded_revs,
+                              ">= 16 recorded revolutions, transient >= 0 and chaos_revs >= recorded_revs")
+        if self.lyapunov not in ("auto", "always", "never"):
+            raise ConfigError("--lyapunov", self.lyapunov, "auto, always or never")
+
+    @staticmethod
+    def from_range(kind: str, start: float, stop: float, step: float, **kw: object) -> SweepSpec:
+        """Values start, start + step, … up to stop inclusive (to within step/1000)."""
+        for name, v in (("--start", start), ("--stop", stop), ("--step", step)):
+            if not np.isfinite(v):
+                raise ConfigError(name, v, "a finite number")
+        if step <= 0:
+            raise ConfigError("--step", step, "a number > 0")
+        if stop < start:
+            raise ConfigError("--stop", stop, f"a number >= --start ({start:g})")
+        n = int(np.floor((stop - start) / step + 1e-3)) + 1
+        if n > 100_000:
+            raise ConfigError("--step", step, "at most 100000 values per sweep")
+        values = tuple(float(v) for v in start + step * np.arange(n))
+        return SweepSpec(kind=kind, values=values, **kw)  # type: ignore[arg-type]
+
+
+@dataclass
+class PointResult:
+    """Everything recorded for one parameter value in one direction."""
+
+    value: float
+    direction: str
+    poincare: np.ndarray  # (N_P, 2) Disk-2 x, y at φ = 2πk (m)
+    orders: np.ndarray
+    amplitude: np.ndarray  # Disk-2 x order spectrum (m), orders <= MAX_ORDER
+    orbit: np.ndarray  # (ORBIT_REVS·POINTS_PER_REV, 2) last revolutions of Disk 2 (m)
+    classification: dict
+    max_radius_m: float
+    contact_fraction: float
+    max_eccentricity_ratio: tuple[float, float]
+    wall_s: float
+    diverged: str | None = None
+
+
+@dataclass
+class SweepResult:
+    """A whole sweep: the spec, the configuration and the per-value results in run order."""
+
+    spec: SweepSpec
+    config: dict
+    points: list[PointResult]
+    wall_s: float
+    scheduler: str
+    provenance: dict = field(default_factory=dict)
+
+    def summary(self) -> dict:
+        """``{"values": N, "classes": {...}, "rub_values": n, "wall_s": t}`` (the CLI's ``--json``)."""
+        classes: dict[str, int] = {}
+        for p in self.points:
+            m = p.classification["motion"]
+            classes[m] = classes.get(m, 0) + 1
+        return {
+            "values": len(self.spec.values),
+            "runs": len(self.points),
+            "classes": classes,
+            "rub_values": int(sum(p.classification["rub"] for p in self.points)),
+            "diverged": int(sum(p.diverged is not None for p in self.points)),
+            "wall_s": self.wall_s,
+        }
+
+
+# -- one value ----------------------------------------------------------------------------------------
+
+def config_for(cfg: RigConfig, kind: str, value: float) -> RigConfig:
+    """The configuration of one sweep value (the speed is not a config key: it is the run speed)."""
+    keys = SWEEP_KINDS[kind][1]
+    return cfg.with_overrides({k: value for k in keys}) if keys else cfg
+
+
+def _speed(spec: SweepSpec, value: float) -> float:
+    return value if spec.kind == "speed" else spec.speed_rpm
+
+
+def _rotor_map(sim: Simulator, rev_samples: int) -> tuple[Callable[[np.ndarray], np.ndarray], np.ndarray]:
+    """The revolution (stroboscopic) map of the lateral state, in coordinates scaled to typical size."""
+    nl = sim.reduced.n_lateral
+    scale = sim.error_scale
+
+    def step(x: np.ndarray) -> np.ndarray:
+        z = x * scale
+        sim.set_lateral_state(z[:nl], z[nl:])
+        chunk = sim.advance_samples(rev_samples)
+        return np.concatenate([chunk.q[-1, :nl], chunk.v[-1, :nl]]) / scale
+
+    return step, scale
+
+
+State = tuple[np.ndarray, float]  # lateral state z and phase φ mod 2π handed from one value to the next
+
+
+def run_value(cfg: RigConfig, spec: SweepSpec, value: float, direction: str,
+              start: State | None = None) -> tuple[PointResult, State | None]:
+    """Run one sweep value; return its result and the final (lateral state, phase) for continuation.
+
+    ``start`` is the previous value's (lateral state z, phase φ mod 2π); ``None`` starts from the static
+    equilibrium. A diverged value is reported (``diverged`` set, classification "diverged") and breaks the
+    continuation chain: the next value restarts from its static equilibrium.
+    """
+    wall0 = time.perf_counter()
+    vcfg = config_for(cfg, spec.kind, value)
+    speed_rpm = _speed(spec, value)
+    red = _reduced(vcfg)
+    f_rot = speed_rpm / 60.0
+    phase0 = 0.0 if start is None else float(start[1])
+    profile = SpeedProfile.from_knots([0.0], [speed_rpm * RPM], phase0=phase0)
+    # Output exactly POINTS_PER_REV samples per revolution: the spectrum needs no resampling and the
+    # revolution map is a whole number of samples.
+    sim = Simulator(red, profile, fs_hz=POINTS_PER_REV * f_rot)
+    nl = red.n_lateral
+    if start is not None:
+        sim.set_lateral_state(start[0][:nl], start[0][nl:])
+    rx, ry = red.physical(vcfg.rub.node, X)[:nl], red.physical(vcfg.rub.node, Y)[:nl]
+    delta = vcfg.rub.clearance
+    try:
+        sim.advance_samples(spec.transient_revs * POINTS_PER_REV)
+        chunk = sim.advance_samples(spec.recorded_revs * POINTS_PER_REV)
+        x, y = chunk.q[:, :nl] @ rx, chunk.q[:, :nl] @ ry
+        px, py = chunk.keyphasor_q[:, :nl] @ rx, chunk.keyphasor_q[:, :nl] @ ry
+        contact = sim.contact(chunk).in_contact
+        ecc = sim.eccentricity_ratios(chunk).max(axis=0)
+        orders, amp = order_spectrum(x, chunk.phase_rad, POINTS_PER_REV)
+        keep = orders <= MAX_ORDER + 1e-9
+        extent = float(max(np.ptp(x), np.ptp(y)))
+        first = classify(np.column_stack([px, py]), series=px, contact_fraction=float(contact.mean()),
+                         max_radius=float(np.hypot(x, y).max()), clearance=delta, orbit_extent=extent)
+        r_max = float(np.hypot(x, y).max())
+        contact_frac = float(contact.mean())
+        if first.period is None and spec.chaos_revs > spec.recorded_revs:
+            more = sim.advance_samples((spec.chaos_revs - spec.recorded_revs) * POINTS_PER_REV)
+            mx, my = more.q[:, :nl] @ rx, more.q[:, :nl] @ ry
+            px = np.concatenate([px, more.keyphasor_q[:, :nl] @ rx])
+            py = np.concatenate([py, more.keyphasor_q[:, :nl] @ ry])
+            mc = sim.contact(more).in_contact
+            n0, n1 = len(contact), len(mc)
+            contact_frac = float((contact.sum() + mc.sum()) / (n0 + n1))
+            r_max = max(r_max, float(np.hypot(mx, my).max()))
+            ecc = np.maximum(ecc, sim.eccentricity_ratios(more).max(axis=0))
+            x, y = mx, my
+        end = (np.concatenate([sim.lateral_state()]), float(np.mod(sim.phase_rad, 2 * np.pi)))
+        lyap = None
+        if spec.lyapunov == "always" or (spec.lyapunov == "auto" and first.period is None):
+            lyap = _lyapunov(vcfg, red, speed_rpm, end, spec.lyapunov_revs)
+        cls = classify(np.column_stack([px, py]), series=px, lyapunov=lyap, contact_fraction=contact_frac,
+                       max_radius=r_max, clearance=delta, orbit_extent=extent,
+                       spectrum=(orders[keep], amp[keep]))
+        orbit = np.column_stack([x, y])[-ORBIT_REVS * POINTS_PER_REV:]
+        result = PointResult(value, direction, np.column_stack([px, py]), orders[keep], amp[keep], orbit,
+                             cls.to_dict(), r_max, contact_frac, (float(ecc[0]), float(ecc[1])),
+                             time.perf_counter() - wall0)
+        return result, end
+    except DivergenceError as err:
+        n_bins = int(MAX_ORDER * spec.recorded_revs) + 1
+        cls = {"motion": "diverged", "period": None, "rub": False, "rub_kind": "none", "reason": str(err)}
+        result = PointResult(value, direction, np.zeros((0, 2)), np.arange(n_bins) / spec.recorded_revs,
+                             np.zeros(n_bins), np.zeros((0, 2)), cls, float("nan"), float("nan"),
+                             (float("nan"), float("nan")), time.perf_counter() - wall0, diverged=str(err))
+        return result, None
+
+
+def _lyapunov(cfg: RigConfig, red, speed_rpm: float, start: State, n_revs: int) -> float:
+    """Largest Lyapunov exponent (per revolution) of the revolution map from ``start`` (Benettin)."""
+    profile = SpeedProfile.from_knots([0.0], [speed_rpm * RPM], phase0=start[1])
+    sim = Simulator(red, profile, fs_hz=POINTS_PER_REV * speed_rpm / 60.0)
+    step, scale = _rotor_map(sim, POINTS_PER_REV)
+    return float(largest_lyapunov(step, start[0] / scale, n_revs, d0=1e-9))
+
+
+_REDUCED_CACHE: dict[str, object] = {}
+
+
+def _reduced(cfg: RigConfig):
+    """One reduced model per distinct configuration in this process (sweep values share most of them)."""
+    key = repr(config_to_dict(cfg))
+    red = _REDUCED_CACHE.get(key)
+    if red is None:
+        if len(_REDUCED_CACHE) > 64:
+            _REDUCED_CACHE.clear()
+        red = _REDUCED_CACHE[key] = reduce_model(build_model(cfg))
+    return red
+
+
+# -- tasks --------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Task:
+    """A unit of work: values run in order, each starting from the previous one if ``chain``."""
+
+    values: tuple[float, ...]
+    direction: str
+    chain: bool
+
+
+def plan_tasks(spec: SweepSpec, n_workers: int) -> list[Task]:
+    """Split the sweep into independent tasks (continuation chains, or batches of fixed starts)."""
+    if spec.initial == "continuation":
+        return [Task(spec.values if d == "up" else spec.values[::-1], d, True) for d in spec.directions]
+    n_batches = max(1, min(len(spec.values), 4 * n_workers))
+    batches = np.array_split(np.arange(len(spec.values)), n_batches)
+    return [Task(tuple(spec.values[i] for i in b), "fixed", False) for b in batches if len(b)]
+
+
+def run_task(cfg_dict: dict, spec: SweepSpec, task: Task,
+             progress: Callable[[PointResult], None] | None = None) -> list[PointResult]:
+    """Run one task (top-level and picklable, so process pools and Dask workers can call it)."""
+    from .config import config_from_dict
+
+    cfg = config_from_dict(cfg_dict)
+    out = []
+    state = None
+    for v in task.values:
+        res, end = run_value(cfg, spec, v, task.direction, state if task.chain else None)
+        state = end
+        out.append(res)
+        if progress is not None:
+            progress(res)
+    return out
+
+
+def run_sweep(cfg: RigConfig, spec: SweepSpec, *, workers: int | None = None, scheduler: str | None = None,
+              progress: Callable[[int, int], None] | None = None) -> SweepResult:
+    """Run a sweep locally (``workers`` processes, default all cores) or on a Dask scheduler address.
+
+    Results are returned in task order (continuation directions, then values in run order), and do not
+    depend on how the tasks were scheduled.
+    """
+    wall0 = time.perf_counter()
+    cfg_dict = config_to_dict(cfg)
+    n_workers = workers or os.cpu_count() or 1
+    tasks = plan_tasks(spec, n_workers)
+    total = sum(len(t.values) for t in tasks)
+    done = 0
+    results: list[list[PointResult]] = [[] for _ in tasks]
+    if scheduler:
+        from distributed import Client, as_completed
+
+        with Client(scheduler, timeout="20s") as client:
+            futures = {client.submit(run_task, cfg_dict, spec, t, pure=False): i for i, t in enumerate(tasks)}
+            for fut in as_completed(futures):
+                results[futures[fut]] = fut.result()
+                done += len(tasks[futures[fut]].values)
+                if progress:
+                    progress(done, total)
+        where = scheduler
+    elif n_workers == 1 or len(tasks) == 1 and spec.initial == "continuation":
+        for i, t in enumerate(tasks):
+            def tick(_: PointResult) -> None:
+                nonlocal done
+                done += 1
+                if progress:
+                    progress(done, total)
+
+            results[i] = run_task(cfg_dict, spec, t, tick)
+        where = "local (1 process)"
+    else:
+        ctx = get_context("spawn")
+        with ProcessPoolExecutor(max_workers=min(n_workers, len(tasks)), mp_context=ctx) as pool:
+            futs = {pool.submit(run_task, cfg_dict, spec, t): i for i, t in enumerate(tasks)}
+            from concurrent.futures import as_completed as local_completed
+
+            for fut in local_completed(futs):
+                results[futs[fut]] = fut.result()
+                done += len(tasks[futs[fut]].values)
+                if progress:
+                    progress(done, total)
+        where = f"local ({min(n_workers, len(tasks))} processes)"
+    points = [p for r in results for p in r]
+    from . import __version__
+
+    return SweepResult(spec, cfg_dict, points, time.perf_counter() - wall0, where,
+                       {"rotor_rig": __version__, "seed": 0, "created": time.strftime("%Y-%m-%dT%H:%M:%S%z")})
+
+
+def values_of(points: Sequence[PointResult], direction: str) -> list[PointResult]:
+    """The results of one direction, sorted by parameter value."""
+    return sorted((p for p in points if p.direction == direction), key=lambda p: p.value)
