@@ -41,6 +41,8 @@ def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser)
                    help="continuation direction(s) (default both: exposes hysteresis)")
     p.add_argument("--lyapunov", choices=("auto", "always", "never"), default="auto",
                    help="largest Lyapunov exponent: for non-periodic values (auto), all, or none")
+    p.add_argument("--rtol", type=float, default=1e-3,
+                   help="integrator tolerance (default 1e-3; the period test needs a steady section)")
     p.add_argument("--workers", type=int, default=None, metavar="N",
                    help="local processes (default: all cores)")
     p.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
@@ -83,7 +85,7 @@ def run(args: argparse.Namespace, cfg: RigConfig) -> int:
     spec = SweepSpec.from_range(args.kind, args.start, args.stop, args.step, speed_rpm=args.speed_rpm,
                                 transient_revs=args.transient_revs, recorded_revs=args.recorded_revs,
                                 chaos_revs=max(args.chaos_revs, args.recorded_revs), initial=args.initial,
-                                directions=directions, lyapunov=args.lyapunov)
+                                directions=directions, lyapunov=args.lyapunov, rtol=args.rtol)
     if args.kind == "speed":
         for v in (spec.values[0], spec.values[-1]):
             validate_speed_rpm(v, cfg, "--start/--stop")

@@ -72,6 +72,10 @@ class SweepSpec:
         ``auto``: only for values that are not periodic.
     lyapunov_revs : int
         Revolution-map iterations for the exponent.
+    rtol : float
+        Integrator tolerance. Tighter than the real-time default (1e-2): the period test's tolerance is
+        1e-3 of the orbit (MODEL.md §12.5), and at rtol 1e-2 the revolution-to-revolution scatter of a
+        period-1 section is already 2–3e-3 of the orbit at some speeds; at 1e-3 it is below 1e-4.
     """
 
     kind: str
@@ -84,6 +88,7 @@ class SweepSpec:
     directions: tuple[str, ...] = ("up", "down")
     lyapunov: str = "auto"
     lyapunov_revs: int = 100
+    rtol: float = 1e-3
 
     def __post_init__(self) -> None:
         if self.kind not in SWEEP_KINDS:
@@ -100,6 +105,8 @@ class SweepSpec:
                               ">= 16 recorded revolutions, transient >= 0 and chaos_revs >= recorded_revs")
         if self.lyapunov not in ("auto", "always", "never"):
             raise ConfigError("--lyapunov", self.lyapunov, "auto, always or never")
+        if not (0 < self.rtol <= 0.1):
+            raise ConfigError("--rtol", self.rtol, "a number in (0, 0.1]")
 
     @staticmethod
     def from_range(kind: str, start: float, stop: float, step: float, **kw: object) -> SweepSpec:
@@ -209,7 +216,7 @@ def run_value(cfg: RigConfig, spec: SweepSpec, value: float, direction: str,
     profile = SpeedProfile.from_knots([0.0], [speed_rpm * RPM], phase0=phase0)
     # Output exactly POINTS_PER_REV samples per revolution: the spectrum needs no resampling and the
     # revolution map is a whole number of samples.
-    sim = Simulator(red, profile, fs_hz=POINTS_PER_REV * f_rot)
+    sim = Simulator(red, profile, fs_hz=POINTS_PER_REV * f_rot, rtol=spec.rtol)
     nl = red.n_lateral
     if start is not None:
         sim.set_lateral_state(start[0][:nl], start[0][nl:])
@@ -229,8 +236,9 @@ def run_value(cfg: RigConfig, spec: SweepSpec, value: float, direction: str,
                          max_radius=float(np.hypot(x, y).max()), clearance=delta, orbit_extent=extent)
         r_max = float(np.hypot(x, y).max())
         contact_frac = float(contact.mean())
+        last = chunk
         if first.period is None and spec.chaos_revs > spec.recorded_revs:
-            more = sim.advance_samples((spec.chaos_revs - spec.recorded_revs) * POINTS_PER_REV)
+            more = last = sim.advance_samples((spec.chaos_revs - spec.recorded_revs) * POINTS_PER_REV)
             mx, my = more.q[:, :nl] @ rx, more.q[:, :nl] @ ry
             px = np.concatenate([px, more.keyphasor_q[:, :nl] @ rx])
             py = np.concatenate([py, more.keyphasor_q[:, :nl] @ ry])
@@ -240,7 +248,9 @@ def run_value(cfg: RigConfig, spec: SweepSpec, value: float, direction: str,
             r_max = max(r_max, float(np.hypot(mx, my).max()))
             ecc = np.maximum(ecc, sim.eccentricity_ratios(more).max(axis=0))
             x, y = mx, my
-        end = (np.concatenate([sim.lateral_state()]), float(np.mod(sim.phase_rad, 2 * np.pi)))
+        # Hand on the state at the last output sample, with its phase: the next value starts exactly there.
+        end = (np.concatenate([last.q[-1, :nl], last.v[-1, :nl]]),
+               float(np.mod(last.phase_rad[-1], 2 * np.pi)))
         lyap = None
         if spec.lyapunov == "always" or (spec.lyapunov == "auto" and first.period is None):
             lyap = _lyapunov(vcfg, red, speed_rpm, end, spec.lyapunov_revs)
@@ -261,12 +271,23 @@ def run_value(cfg: RigConfig, spec: SweepSpec, value: float, direction: str,
         return result, None
 
 
+# The two trajectories of the Benettin method must differ by much more than the integrator's noise
+# between nearby trajectories (their adaptive steps differ, and so do the Hermite interpolation errors
+# at the revolution's end, ~(2π/N)^4/384 of the orbit for N steps per revolution), yet stay in the
+# linear regime: tight tolerance, >= 128 steps per revolution and a separation of 1e-4 typical amplitudes
+# (~1e-8 m against orbits of ~1e-4 m) do both.
+LYAPUNOV_RTOL = 1e-7
+LYAPUNOV_STEPS_PER_REV = 128
+LYAPUNOV_D0 = 1e-4
+
+
 def _lyapunov(cfg: RigConfig, red, speed_rpm: float, start: State, n_revs: int) -> float:
     """Largest Lyapunov exponent (per revolution) of the revolution map from ``start`` (Benettin)."""
     profile = SpeedProfile.from_knots([0.0], [speed_rpm * RPM], phase0=start[1])
-    sim = Simulator(red, profile, fs_hz=POINTS_PER_REV * speed_rpm / 60.0)
+    sim = Simulator(red, profile, fs_hz=POINTS_PER_REV * speed_rpm / 60.0, rtol=LYAPUNOV_RTOL,
+                    steps_per_rev_min=LYAPUNOV_STEPS_PER_REV)
     step, scale = _rotor_map(sim, POINTS_PER_REV)
-    return float(largest_lyapunov(step, start[0] / scale, n_revs, d0=1e-9))
+    return float(largest_lyapunov(step, start[0] / scale, n_revs, d0=LYAPUNOV_D0, n_transient=10))
 
 
 _REDUCED_CACHE: dict[str, object] = {}

@@ -142,6 +142,7 @@ class Simulator:
         self._ts[kn.TS_ERR_OLD] = 1.0
         self._ist = np.zeros(kn.IS_SIZE, dtype=np.int64)
         self._ist[kn.IS_NEXT_SAMPLE] = int(np.ceil(profile.knots_t[0] * self.fs_hz - 1e-9))
+        self._k_first = int(self._ist[kn.IS_NEXT_SAMPLE])
         self._ist[kn.IS_NEXT_REV] = int(np.floor(profile.knots_phase[0] / (2 * np.pi))) + 1
         self.stats = SolverStats()
 
@@ -342,12 +343,23 @@ class Simulator:
         self._stats[:] = state.stats
 
     def set_lateral_state(self, q: np.ndarray, v: np.ndarray) -> None:
-        """Replace the lateral reduced coordinates and velocities (e.g. an initial condition for a test)."""
+        """Replace the lateral reduced coordinates and velocities (an initial condition, a perturbation).
+
+        Before the first output the state is set at the start time; afterwards at the time of the last
+        output sample, so that ``advance_samples(n)`` then ends exactly n samples later (the integrator's own
+        step may have run ahead of the output, and is discarded).
+        """
         nl = self._nl
         q = np.asarray(q, dtype=float)
         v = np.asarray(v, dtype=float)
         if q.shape != (nl,) or v.shape != (nl,):
             raise ValueError(f"lateral state must have {nl} coordinates and {nl} velocities")
+        k_next = int(self._ist[kn.IS_NEXT_SAMPLE])
+        if k_next > self._k_first:
+            self._ts[kn.TS_T] = (k_next - 1) / self.fs_hz
+            # Keyphasor instants after the new time were possibly passed by the discarded step: recount.
+            rev = np.floor(self._profile.phase(self._ts[kn.TS_T]) / (2 * np.pi))
+            self._ist[kn.IS_NEXT_REV] = int(rev) + 1
         self._z[:nl] = q
         self._z[nl:] = v
         self._stats[1] = self._eval_rhs(self._ts[kn.TS_T], self._z, self._fz)
