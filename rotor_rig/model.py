@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .arrays import readonly
 from .config import RigConfig
 from .fe.assembly import (
     add_disk,
@@ -23,12 +24,6 @@ from .fe.assembly import (
     torsional_dofs,
 )
 from .fe.shaft import shear_coefficient
-
-
-def _readonly(a: np.ndarray) -> np.ndarray:
-    a = np.array(a, dtype=float, copy=True)
-    a.flags.writeable = False
-    return a
 
 
 @dataclass(frozen=True, slots=True)
@@ -149,12 +144,12 @@ def build_model(cfg: RigConfig) -> RotorModel:
     z = s.element_length * np.arange(s.n_elements + 1)
     return RotorModel(
         config=cfg,
-        M=_readonly(M),
-        K=_readonly(K),
-        G=_readonly(G),
-        C=_readonly(C),
-        f_gravity=_readonly(gravity_load(M, cfg.gravity.g)),
-        z=_readonly(z),
+        M=readonly(M),
+        K=readonly(K),
+        G=readonly(G),
+        C=readonly(C),
+        f_gravity=readonly(gravity_load(M, cfg.gravity.g)),
+        z=readonly(z),
         unbalances=tuple(unbalances),
         bearing_nodes=tuple(cfg.bearing.nodes),
         rub_node=cfg.rub.node,

@@ -13,15 +13,10 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
+from .arrays import readonly
 from .fe.assembly import THZ, X, Y, dof
 from .model import RotorModel
 from .reduction import craig_bampton
-
-
-def _readonly(a: np.ndarray) -> np.ndarray:
-    a = np.array(a, copy=True)
-    a.flags.writeable = False
-    return a
 
 
 @dataclass(frozen=True)
@@ -116,16 +111,16 @@ def reduce_model(model: RotorModel, cutoff_hz: float | None = None, torsion_mode
         Kr += cfg.torsion.coupling_stiffness * np.outer(t1, t1)
     return ReducedModel(
         model=model,
-        T=_readonly(T),
-        M=_readonly(T.T @ model.M @ T),
-        K=_readonly(Kr),
-        C=_readonly(T.T @ model.C @ T),
-        G=_readonly(T.T @ model.G @ T),
-        f_gravity=_readonly(T.T @ model.f_gravity),
-        bidx=_readonly(bidx),
+        T=readonly(T),
+        M=readonly(T.T @ model.M @ T),
+        K=readonly(Kr),
+        C=readonly(T.T @ model.C @ T),
+        G=readonly(T.T @ model.G @ T),
+        f_gravity=readonly(T.T @ model.f_gravity),
+        bidx=readonly(bidx),
         n_lateral=n_lat,
         lateral_mode_hz=cb.mode_frequencies_hz,
-        torsion_mode_hz=_readonly(tors_hz),
+        torsion_mode_hz=readonly(tors_hz),
     )
 
 

@@ -12,11 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
-
-def _readonly(a: np.ndarray) -> np.ndarray:
-    a = np.array(a, dtype=float, copy=True)
-    a.flags.writeable = False
-    return a
+from .arrays import readonly
 
 
 @dataclass(frozen=True)
@@ -79,4 +75,4 @@ def craig_bampton(M: np.ndarray, K: np.ndarray, boundary: np.ndarray, cutoff_hz:
     T[np.ix_(interior, np.arange(nb))] = psi
     T[np.ix_(interior, np.arange(nb, nb + nm))] = phi
     f_hz = np.sqrt(np.maximum(w2[keep], 0.0)) / (2 * np.pi)
-    return CraigBampton(_readonly(T), boundary.copy(), _readonly(f_hz))
+    return CraigBampton(readonly(T), boundary.copy(), readonly(f_hz))

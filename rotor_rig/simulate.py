@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from . import __version__
+from .arrays import readonly
 from .config import RigConfig, config_from_dict, config_to_dict, validate_speed_rpm
 from .errors import ConfigError
 from .fe.assembly import X, Y
@@ -42,12 +43,6 @@ POINTS_PER_REV = 64
 # could not be interrupted; chunking costs nothing in accuracy (the Simulator's samples do not depend on
 # chunk length, MODEL.md §11.3).
 CHUNK_S = 0.5
-
-
-def _readonly(a: np.ndarray) -> np.ndarray:
-    a = np.array(a, copy=True)
-    a.flags.writeable = False
-    return a
 
 
 @dataclass(frozen=True)
@@ -195,7 +190,7 @@ def run_constant_speed(cfg: RigConfig, speed_rpm: float, duration_s: float, tran
         "rub_penetration_m": rub.penetration_m,
         "rub_friction_torque_nm": rub.friction_torque_nm,
     }
-    arrays = {k: _readonly(v) for k, v in arrays.items()}
+    arrays = {k: readonly(v) for k, v in arrays.items()}
     st = sim.stats
     summary = summarize(arrays, cfg, speed_rpm=speed, transient_revs=transient_revs, fs_hz=sim.fs_hz)
     summary.update({
@@ -329,7 +324,7 @@ def load_npz(path: str | Path) -> SimulationResult:
         If the file lacks an array of :data:`ARRAY_FIELDS`.
     """
     with np.load(Path(path), allow_pickle=False) as data:
-        arrays = {k: _readonly(data[k]) for k in ARRAY_FIELDS}
+        arrays = {k: readonly(data[k]) for k in ARRAY_FIELDS}
         summary = json.loads(str(data["summary_json"]))
         cfg = config_from_dict(json.loads(str(data["config_json"])))
     return SimulationResult(**arrays, config=cfg, summary=summary)
