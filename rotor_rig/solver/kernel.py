@@ -39,8 +39,8 @@ FP_H_MIN = 23
 FP_SIZE = 24
 
 # Layout of the float solver-state vector `ts`.
-TS_T, TS_TPREV, TS_H, TS_ERR_OLD, TS_H_OLD = 0, 1, 2, 3, 4
-TS_SIZE = 5
+TS_T, TS_TPREV, TS_H, TS_ERR_OLD = 0, 1, 2, 3
+TS_SIZE = 4
 
 # Layout of the integer solver-state vector `ist`.
 IS_NEXT_SAMPLE, IS_STEPS, IS_REJECTED, IS_NEXT_REV, IS_STATUS, IS_FEVALS = 0, 1, 2, 3, 4, 5
@@ -311,22 +311,9 @@ def torsion_step(theta, dtheta, h, m0, m1, tw2, tc, tg):
         dtheta[k] = (c1 * l1 * e1 + c2 * l2 * e2).real + B
 
 
-@njit(cache=True, fastmath=FASTMATH)
-def hermite(z0, f0, z1, f1, h, theta, out):
-    """Cubic Hermite interpolant of (z, ż) between two steps at fraction theta of the step."""
-    t2 = theta * theta
-    t3 = t2 * theta
-    h00 = 2 * t3 - 3 * t2 + 1
-    h10 = t3 - 2 * t2 + theta
-    h01 = -2 * t3 + 3 * t2
-    h11 = t3 - t2
-    for i in range(z0.shape[0]):
-        out[i] = h00 * z0[i] + h10 * h * f0[i] + h01 * z1[i] + h11 * h * f1[i]
-
-
 @njit(cache=True)
 def _phase_crossing(t0, t1, target, kt, kw, kphi):
-    """Time in [t0, t1] where φ(t) = target (φ monotone); bisection refined by Newton on the exact φ."""
+    """Time in [t0, t1] where φ(t) = target, by bisection on the exact phase (φ is monotone)."""
     a, b = t0, t1
     tm = 0.5 * (a + b)
     for _ in range(60):
@@ -578,7 +565,6 @@ def advance(z, fz, zp, fzp, tors, ts, ist, AK, AC, AG, BB, f0, P, bidx, fp, tw2,
         en = max(en, 1e-10)
         fac = safety * en ** (-0.7 / elo) * ts[TS_ERR_OLD] ** (0.4 / elo)
         ts[TS_ERR_OLD] = en
-        ts[TS_H_OLD] = hh
         ts[TS_H] = hh * min(5.0, max(0.2, fac))
         # Keyphasor / Poincaré instants φ = 2π k within the step.
         _, _, phi1 = speed_at(t_new, kt, kw, kphi)
