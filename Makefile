@@ -11,13 +11,21 @@ export ROS_LOG_DIR ?= /tmp/rotor_rig_ros_logs
 
 .PHONY: install run test lint bench clean
 
+# The interface package rotor_rig_msgs is generated from these and built into the venv by msgs_schema/build.sh.
+MSGS_SOURCES := $(shell find msgs_schema/rotor_rig_msgs -type f) msgs_schema/build.sh
+
 install: $(VENV)/.installed
 
-$(VENV)/.installed: pyproject.toml
+# pip: the project with its test extra, and the tools that build rotor_rig_msgs (one resolver pass).
+$(VENV)/.pip-installed: pyproject.toml msgs_schema/requirements-build.txt
 	@test -n "$(BOOTSTRAP_PYTHON)" || { echo 'make: need python3.11 or python3 on PATH' >&2; exit 1; }
 	$(BOOTSTRAP_PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --upgrade pip
-	$(PY) -m pip install -e '.[test]'
+	$(PY) -m pip install -e '.[test]' -r msgs_schema/requirements-build.txt
+	touch $@
+
+$(VENV)/.installed: $(VENV)/.pip-installed $(MSGS_SOURCES)
+	bash msgs_schema/build.sh $(VENV)
 	touch $@
 
 run: $(VENV)/.installed
