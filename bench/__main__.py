@@ -1,14 +1,26 @@
-"""``python -m bench``: run every benchmark and print its figures."""
+"""``python -m bench [solver|sweep] [flags]``: run the benchmarks and print their figures.
+
+Without a name both run, the solver's first; flags such as ``--quick`` and ``--json`` go to each.
+"""
 
 from __future__ import annotations
 
 import sys
 
-from . import solver_rtf
+from . import solver_rtf, sweep_speed
+
+BENCHMARKS = {"solver": solver_rtf.main, "sweep": sweep_speed.main}
 
 
 def main(argv: list[str] | None = None) -> int:
-    return solver_rtf.main(argv)
+    args = list(sys.argv[1:] if argv is None else argv)
+    if args and args[0] in BENCHMARKS:
+        return BENCHMARKS[args[0]](args[1:])
+    code = 0
+    for name, bench in BENCHMARKS.items():
+        print(f"== {name} ==", flush=True)
+        code = bench(args) or code
+    return code
 
 
 if __name__ == "__main__":

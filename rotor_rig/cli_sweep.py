@@ -11,6 +11,7 @@ import argparse
 import json
 import math
 import os
+import re
 from pathlib import Path
 
 from .config import RigConfig, validate_speed_rpm
@@ -40,18 +41,32 @@ def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser)
     p.add_argument("--direction", choices=("up", "down", "both"), default="both",
                    help="continuation direction(s) (default both: exposes hysteresis)")
     p.add_argument("--lyapunov", choices=("auto", "always", "never"), default="auto",
-                   help="largest Lyapunov exponent: for non-periodic values (auto), all, or none")
+                   help="largest Lyapunov exponent: where its vote decides the class (auto), for every "
+                        "value, or never")
     p.add_argument("--rtol", type=float, default=1e-3,
                    help="integrator tolerance (default 1e-3; the period test needs a steady section)")
     p.add_argument("--workers", type=int, default=None, metavar="N",
                    help="local processes (default: all cores)")
     p.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
                    help="run on this Dask distributed scheduler instead of local processes")
+    p.add_argument("--connect-timeout", type=float, default=10.0, metavar="S",
+                   help="seconds to reach the scheduler and then its first worker (default 10)")
     p.add_argument("--show", default="", metavar="V[,V...]",
                    help="values to draw state plots for (orbit + stator, Poincaré, spectrum)")
     p.add_argument("--json", action="store_true",
                    help='print {"values", "classes", "rub_values", "wall_s"} on stdout')
+    # argparse reads "-1e-3" as an option (its negative-number pattern has no exponent), so "--start -1e-3"
+    # would fail as a missing argument instead of reaching the range check; accept exponent forms too.
+    p._negative_number_matcher = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
     p.set_defaults(func=run)
+
+
+def _check_speed(speed_rpm: float, cfg: RigConfig, flag: str) -> None:
+    """A run speed within the rig's range and, on the oil film, above the speed that carries the rotor."""
+    validate_speed_rpm(speed_rpm, cfg, flag)
+    if cfg.bearing.model == "capone" and speed_rpm < cfg.solver.min_speed_rpm:
+        raise ConfigError(flag, speed_rpm, f"a speed >= solver.min_speed_rpm = {cfg.solver.min_speed_rpm:g} "
+                                           "rpm (the oil film cannot carry the rotor below)")
 
 
 def _show_values(text: str) -> list[float]:
@@ -72,35 +87,38 @@ def run(args: argparse.Namespace, cfg: RigConfig) -> int:
     from .progress import ProgressBar
     from .sweep_io import save_sweep
     from .sweep_plots import nearest, plot_bifurcation, plot_state
-    from .sweeps import SweepSpec, run_sweep
+    from .sweeps import SweepSpec, check_scheduler_address, config_for, run_sweep
 
-    if args.kind != "speed":
-        validate_speed_rpm(args.speed_rpm, cfg, "--speed-rpm")
     if args.workers is not None and args.workers < 1:
         raise ConfigError("--workers", args.workers, "an integer >= 1")
-    if args.scheduler is not None and not args.scheduler.startswith("tcp://"):
-        raise ConfigError("--scheduler", args.scheduler, "an address tcp://HOST:PORT")
+    if args.scheduler is not None:
+        check_scheduler_address(args.scheduler)
+    if not (math.isfinite(args.connect_timeout) and args.connect_timeout > 0):
+        raise ConfigError("--connect-timeout", args.connect_timeout, "a number of seconds > 0")
     show = _show_values(args.show)
     directions = ("up", "down") if args.direction == "both" else (args.direction,)
     spec = SweepSpec.from_range(args.kind, args.start, args.stop, args.step, speed_rpm=args.speed_rpm,
                                 transient_revs=args.transient_revs, recorded_revs=args.recorded_revs,
                                 chaos_revs=max(args.chaos_revs, args.recorded_revs), initial=args.initial,
                                 directions=directions, lyapunov=args.lyapunov, rtol=args.rtol)
+    # Both ends of the range: the values in between are valid when the ends are (every check is a range).
+    ends = (("--start", spec.values[0]), ("--stop", spec.values[-1]))
     if args.kind == "speed":
-        for v in (spec.values[0], spec.values[-1]):
-            validate_speed_rpm(v, cfg, "--start/--stop")
-            if cfg.bearing.model == "capone" and v < cfg.solver.min_speed_rpm:
-                raise ConfigError("--start", v, "speeds >= solver.min_speed_rpm = "
-                                                f"{cfg.solver.min_speed_rpm:g} rpm (the oil film cannot carry"
-                                                " the rotor below)")
-    elif args.kind in ("gap", "stiffness", "eccentricity"):
-        key = {"gap": "rub.clearance", "stiffness": "rub.stiffness", "eccentricity": "disk1.eccentricity"}
-        for v in (spec.values[0], spec.values[-1]):
-            cfg.with_overrides({key[args.kind]: v})  # same validation as --set
+        for flag, v in ends:
+            _check_speed(v, cfg, flag)
+    else:
+        _check_speed(args.speed_rpm, cfg, "--speed-rpm")
+        for flag, v in ends:
+            try:
+                config_for(cfg, args.kind, v)  # the same validation as --set
+            except ConfigError as err:
+                raise ConfigError(flag, v, f"{err.valid} ({err.key})") from None
     bar = ProgressBar(f"{args.kind} sweep")
-    result = run_sweep(cfg, spec, workers=args.workers or os.cpu_count(), scheduler=args.scheduler,
-                       progress=bar)
-    bar.close()
+    try:
+        result = run_sweep(cfg, spec, workers=args.workers or os.cpu_count(), scheduler=args.scheduler,
+                           progress=bar, connect_timeout_s=args.connect_timeout)
+    finally:
+        bar.close()
     args.out.mkdir(parents=True, exist_ok=True)
     files = list(save_sweep(result, args.out))
     files.append(plot_bifurcation(args.out / "bifurcation.png", result))

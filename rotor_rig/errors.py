@@ -51,3 +51,11 @@ class DivergenceError(RotorRigError, FloatingPointError):
         self.state = np.array(state, copy=True)
         self.reason = reason
         super().__init__(f"simulation diverged at t = {self.t_s:.6f} s: {reason}")
+
+
+class ClusterError(RotorRigError):
+    """A Dask cluster could not run a sweep.
+
+    The scheduler is unreachable or has no workers, or a task failed there for a reason outside rotor_rig
+    (a worker that cannot import it, a lost worker).
+    """
