@@ -410,6 +410,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     cli_sweep.add_parser(sub, common)
 
+    from . import cli_reproduce
+
+    cli_reproduce.add_parser(sub, common)
+
     p = sub.add_parser("bench", parents=[common],
                        help="solver real-time-factor benchmark (bench/solver_rtf.py)")
     p.add_argument("--json", action="store_true", help="print JSON")
