@@ -43,8 +43,8 @@ def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser)
     p.add_argument("--lyapunov", choices=("auto", "always", "never"), default="auto",
                    help="largest Lyapunov exponent: where its vote decides the class (auto), for every "
                         "value, or never")
-    p.add_argument("--rtol", type=float, default=1e-3,
-                   help="integrator tolerance (default 1e-3; the period test needs a steady section)")
+    p.add_argument("--rtol", type=float, default=1e-4,
+                   help="integrator tolerance (default 1e-4; the period test needs a steady section)")
     p.add_argument("--workers", type=int, default=None, metavar="N",
                    help="local processes (default: all cores)")
     p.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",

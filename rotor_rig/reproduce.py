@@ -587,9 +587,9 @@ class ReproductionSettings:
     recorded_revs: int = 64
     chaos_revs: int = 256
     lyapunov: str = "auto"
-    # Tighter than the sweep default (1e-3): at 1e-3 the integrator scatter of a period-1 section reaches
-    # ~2e-3 of the orbit at some values (e.g. 4000 rpm with e = 0.2 mm), which fails the period test and
-    # reads as chaos in the 0-1 test; at 1e-4 it is below 1e-9 there, for about 1.5 times the run time.
+    # The sweep default: at 1e-3 the integrator scatter of a period-1 section reaches ~2e-3 of the orbit at
+    # some values (e.g. 4000 rpm with e = 0.2 mm), which fails the period test and reads as chaos in the
+    # 0-1 test; at 1e-4 it is below 1e-9 there.
     rtol: float = 1e-4
     label: str = "paper"
 

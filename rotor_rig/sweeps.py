@@ -79,9 +79,10 @@ class SweepSpec:
     lyapunov_revs : int
         Revolution-map iterations for the exponent.
     rtol : float
-        Integrator tolerance. Tighter than the real-time default (1e-2): the period test's tolerance is
-        1e-3 of the orbit (MODEL.md §12.5), and at rtol 1e-2 the revolution-to-revolution scatter of a
-        period-1 section is already 2–3e-3 of the orbit at some speeds; at 1e-3 it is below 1e-4.
+        Integrator tolerance, tighter than the real-time default (1e-2): the period test's tolerance is
+        1e-3 of the orbit (MODEL.md §12.5), and integrator noise scatters a period-1 section by 2–3e-3 of
+        the orbit at rtol 1e-2 and still by ~2e-3 at some settings at 1e-3 (4000 rpm, e = 0.2 mm), where
+        the 0–1 test and the section geometry then call it chaos; at 1e-4 it is clean.
     """
 
     kind: str
@@ -94,7 +95,7 @@ class SweepSpec:
     directions: tuple[str, ...] = ("up", "down")
     lyapunov: str = "auto"
     lyapunov_revs: int = 100
-    rtol: float = 1e-3
+    rtol: float = 1e-4
 
     def __post_init__(self) -> None:
         if self.kind not in SWEEP_KINDS:
