@@ -33,7 +33,8 @@ import time
 import numpy as np
 
 from rotor_rig.config import load_config
-from rotor_rig.sweeps import SweepResult, SweepSpec, run_sweep
+from rotor_rig.sweep_runner import run_sweep
+from rotor_rig.sweeps import SweepResult, SweepSpec
 
 TARGET_S = 60.0  # the requirement for the full sweep on this 2-core machine
 AIM_S = 15.0

@@ -87,7 +87,8 @@ def run(args: argparse.Namespace, cfg: RigConfig) -> int:
     from .progress import ProgressBar
     from .sweep_io import save_sweep
     from .sweep_plots import nearest, plot_bifurcation, plot_state
-    from .sweeps import SweepSpec, check_scheduler_address, config_for, run_sweep
+    from .sweep_runner import check_scheduler_address, run_sweep
+    from .sweeps import SweepSpec, config_for
 
     if args.workers is not None and args.workers < 1:
         raise ConfigError("--workers", args.workers, "an integer >= 1")

@@ -46,7 +46,8 @@ import numpy as np
 from . import __version__
 from .config import RigConfig, config_to_dict, config_to_toml, load_config
 from .signal.spectrum import dominant_lines
-from .sweeps import PointResult, SweepResult, SweepSpec, run_sweep, values_of
+from .sweep_runner import run_sweep
+from .sweeps import PointResult, SweepResult, SweepSpec, values_of
 
 __all__ = [
     "CLAIMS",

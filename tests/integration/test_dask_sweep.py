@@ -24,7 +24,8 @@ from rotor_rig import cli
 from rotor_rig.config import load_config
 from rotor_rig.errors import ClusterError
 from rotor_rig.sweep_io import load_sweep
-from rotor_rig.sweeps import SweepSpec, run_sweep
+from rotor_rig.sweep_runner import run_sweep
+from rotor_rig.sweeps import SweepSpec
 
 START_TIMEOUT_S = 90.0  # a cold worker imports numpy, scipy and numba; 2 cores, CI noise
 STOP_TIMEOUT_S = 10.0

@@ -23,15 +23,12 @@ from rotor_rig.config import load_config
 from rotor_rig.errors import ConfigError
 from rotor_rig.sweep_io import load_sweep, save_sweep
 from rotor_rig.sweep_plots import nearest, plot_bifurcation, plot_state
+from rotor_rig.sweep_runner import check_scheduler_address, plan_tasks, run_sweep, run_task
 from rotor_rig.sweeps import (
     MIN_RECORDED_REVS,
     SweepResult,
     SweepSpec,
     _lyapunov_decides,
-    check_scheduler_address,
-    plan_tasks,
-    run_sweep,
-    run_task,
     run_value,
     values_of,
 )
