@@ -138,7 +138,9 @@ def main(argv: list[str] | None = None) -> int:
     print(f"speed-up of {b['processes']} processes over 1 (fixed, same {s['values']} values): "
           f"{res['speedup_fixed']:.2f}x ({b['wall_s']:.1f} s vs {c['wall_s']:.1f} s); results identical: "
           f"{'yes' if res['parallel_equals_single_core'] else 'NO'}")
-    for r in (a, b):
+    if args.quick:
+        print("(--quick: a shortened sweep; the 60-s requirement and 15-s aim apply to the full one)")
+    for r in () if args.quick else (a, b):
         verdict = "meets" if r["wall_s"] <= res["target_s"] else "MISSES"
         aim = "within" if r["wall_s"] <= res["aim_s"] else "above"
         print(f"{r['case']}: {verdict} the {res['target_s']:g}-s requirement, "
