@@ -252,6 +252,11 @@ class Simulator:
         return self._profile
 
     @property
+    def integrator_t_s(self) -> float:
+        """Time the integrator has reached (s): at or up to one step past the last output sample."""
+        return float(self._ts[kn.TS_T])
+
+    @property
     def phase_rad(self) -> float:
         """Shaft phase φ at the time of the next output sample (rad)."""
         return float(self._profile.phase(self.t_s))
@@ -324,6 +329,65 @@ class Simulator:
             keyphasor_t_s=kp_t[:got_kp].copy(), keyphasor_q=kp_z[:got_kp, :n].copy(),
             keyphasor_v=kp_z[:got_kp, n:].copy(), speed_rad_s=p.omega(t), phase_rad=p.phase(t),
         )
+
+    def update_profile(self, profile: SpeedProfile) -> None:
+        """Replace the speed profile for the future (a live speed command); state and step size are kept.
+
+        The integrator has already used the old profile up to its current step time ``t_int =
+        snapshot().ts[kernel.TS_T]``, which may lie up to one step (T_rev / steps_per_rev_min, about 0.4 ms
+        at 6000 rpm) after the last output sample. The new profile therefore takes effect from ``t_int``, not
+        from `t_s`: it must agree with the old one on ``[min(t_last, t_int), t_int]``, ``t_last`` the last
+        output sample — the speed there (the samples still pending from the last step, and
+        `set_lateral_state`, read the new profile), and the phase at ``t_int``. So a command must change the
+        speed only at or after ``t_int``. Kernel steps never cross a knot, so a knot after ``t_int`` is
+        honoured exactly and the run is bit-identical to one that had the new profile from the start. A knot
+        exactly at ``t_int`` differs from such a run in the one step before it, at the size of the unbalance
+        ramp term: a run that knows the knot evaluates that step's last stage with the new Ω̇. The error
+        scale stays the one set at construction (from the first profile's top speed).
+
+        Raises
+        ------
+        ValueError
+            If the new profile's speed or phase differs from the old one on that interval.
+        ConfigError
+            If the new profile exceeds ``solver.max_speed_rpm``.
+        """
+        sc = self.reduced.model.config.solver
+        if profile.max_rpm() > sc.max_speed_rpm * (1 + 1e-12):
+            raise ConfigError("speed", profile.max_rpm(),
+                              f"at most solver.max_speed_rpm = {sc.max_speed_rpm:g} rpm")
+        old = self._profile
+        t_int = float(self._ts[kn.TS_T])
+        k_last = max(int(self._ist[kn.IS_NEXT_SAMPLE]) - 1, self._k_first)
+        t_lo = min(k_last / self.fs_hz, t_int)
+        # Two piecewise-linear speeds agree on an interval iff they agree at its ends and at each knot inside.
+        knots = np.concatenate([old.knots_t, profile.knots_t])
+        t_check = np.unique(np.concatenate([[t_lo, t_int], knots[(knots > t_lo) & (knots < t_int)]]))
+        w_old, w_new = old.omega(t_check), profile.omega(t_check)
+        # Tolerances cover rounding only: rpm → rad/s conversions, a phase re-accumulated from other knots.
+        w_tol = 1e-12 * max(float(old.knots_omega.max()), 1.0)
+        bad = np.abs(w_new - w_old) > w_tol
+        if np.any(bad):
+            t_bad = float(t_check[np.argmax(bad)])
+            raise ValueError(f"new profile changes the speed at t = {t_bad:.9f} s, before the integrator's "
+                             f"time {t_int:.9f} s ({w_new[bad][0] / RPM:.6g} rpm instead of "
+                             f"{w_old[bad][0] / RPM:.6g})")
+        phi_old, phi_new = float(old.phase(t_int)), float(profile.phase(t_int))
+        if abs(phi_new - phi_old) > 1e-12 * max(abs(phi_old), 1.0) + 1e-9:
+            raise ValueError(f"new profile's phase at the integrator's time {t_int:.9f} s is "
+                             f"{phi_new:.12g} rad, not {phi_old:.12g} rad (the phase must be continuous)")
+        self._profile = profile
+        # The derivative at t_int is the one after a knot there (Ω̇ may jump: the unbalance ramp term), as the
+        # kernel evaluates it at the end of a step; it is the last step's Hermite end slope and the next
+        # step's first stage. Evaluated as the kernel does (its speed_at, the matrix at the step's start
+        # speed), so that a switch reproduces, bit for bit, a run that had the new profile from the start.
+        om_ref = float(kn.speed_at(self._ts[kn.TS_TPREV], old.knots_t, old.knots_omega, old.knots_phase)[0])
+        AB = np.empty((self._nl, 2 * self._nl))
+        kn.linear_matrix(self._AK, self._AC, self._AG, om_ref, AB)
+        p = profile
+        self._stats[1] = kn.rhs(t_int, self._z, self._fz, AB, om_ref, self._AG, self._BB, self._f0, self._P,
+                                self._bidx, self._fp, p.knots_t, p.knots_omega, p.knots_phase, np.empty(6),
+                                np.empty(6), np.empty(6))
 
     # -- state -----------------------------------------------------------------------------------------
     def snapshot(self) -> SimState:
