@@ -59,3 +59,11 @@ class ClusterError(RotorRigError):
     The scheduler is unreachable or has no workers, or a task failed there for a reason outside rotor_rig
     (a worker that cannot import it, a lost worker).
     """
+
+
+class BagError(RotorRigError):
+    """A bag could not be written or recovered.
+
+    The message names what is wrong: an unknown topic or message type, a bad time, a write after close, a
+    path that is already in use, or a file that is not an MCAP bag.
+    """
