@@ -30,8 +30,6 @@ import resource
 import sys
 import time
 
-import numpy as np
-
 from rotor_rig.config import load_config
 from rotor_rig.sweep_runner import run_sweep
 from rotor_rig.sweeps import SweepResult, SweepSpec
@@ -79,13 +77,6 @@ def _timed(name: str, cfg, spec: SweepSpec, workers: int) -> tuple[dict, SweepRe
     }, res
 
 
-def _identical(a: SweepResult, b: SweepResult) -> bool:
-    return len(a.points) == len(b.points) and all(
-        p.value == q.value and p.direction == q.direction and np.array_equal(p.poincare, q.poincare)
-        and np.array_equal(p.amplitude, q.amplitude) and p.classification == q.classification
-        for p, q in zip(a.points, b.points, strict=True))
-
-
 def run(quick: bool = False, workers: int | None = None) -> dict:
     """Time (a), (b) and (c) (see the module docstring); ``workers`` defaults to all cores."""
     cfg = load_config()
@@ -107,7 +98,7 @@ def run(quick: bool = False, workers: int | None = None) -> dict:
         "numba_threads": os.environ.get("NUMBA_NUM_THREADS", "unset"),
         "cases": [a, b, c],
         "speedup_fixed": c["wall_s"] / b["wall_s"],
-        "parallel_equals_single_core": _identical(res_b, res_c),
+        "parallel_equals_single_core": res_b.same_runs(res_c),
         "target_s": TARGET_S,
         "aim_s": AIM_S,
     }

@@ -176,6 +176,17 @@ class SweepResult:
     scheduler: str
     provenance: dict = field(default_factory=dict)
 
+    def same_runs(self, other: SweepResult) -> bool:
+        """Whether two sweeps hold bit-identical runs (values, directions, sections, spectra, orbits,
+        radii, contact and classifications), as a local and a Dask run of the same sweep must."""
+        return len(self.points) == len(other.points) and all(
+            p.value == q.value and p.direction == q.direction and np.array_equal(p.poincare, q.poincare)
+            and np.array_equal(p.amplitude, q.amplitude) and np.array_equal(p.orbit, q.orbit)
+            and p.classification == q.classification
+            and np.array_equal([p.max_radius_m, p.contact_fraction], [q.max_radius_m, q.contact_fraction],
+                               equal_nan=True)
+            for p, q in zip(self.points, other.points, strict=True))
+
     def summary(self) -> dict:
         """``{"values": N, "classes": {...}, "rub_values": n, "wall_s": t}`` (the CLI's ``--json``)."""
         classes: dict[str, int] = {}

@@ -17,7 +17,6 @@ import time
 from collections.abc import Iterator
 from pathlib import Path
 
-import numpy as np
 import pytest
 
 from rotor_rig import cli
@@ -111,17 +110,6 @@ def cluster(tmp_path_factory: pytest.TempPathFactory) -> Iterator[str]:
             f.close()
 
 
-def _same(a, b) -> None:
-    """Bit-identical runs: values, directions, Poincaré points, spectra, orbits and classifications."""
-    assert [(p.value, p.direction) for p in a.points] == [(p.value, p.direction) for p in b.points]
-    for p, q in zip(a.points, b.points, strict=True):
-        assert np.array_equal(p.poincare, q.poincare)
-        assert np.array_equal(p.amplitude, q.amplitude)
-        assert np.array_equal(p.orbit, q.orbit)
-        assert p.classification == q.classification
-        assert (p.max_radius_m, p.contact_fraction) == (q.max_radius_m, q.contact_fraction)
-
-
 @pytest.mark.parametrize("initial", ["continuation", "fixed"])
 def test_dask_results_identical_to_local(cluster: str, initial: str) -> None:
     cfg = load_config()
@@ -129,7 +117,7 @@ def test_dask_results_identical_to_local(cluster: str, initial: str) -> None:
     ticks: list[tuple[int, int]] = []
     remote = run_sweep(cfg, spec, scheduler=cluster, progress=lambda d, t: ticks.append((d, t)))
     local = run_sweep(cfg, spec, workers=1)
-    _same(remote, local)
+    assert remote.same_runs(local)
     assert remote.scheduler.startswith(f"dask {cluster}")
     n = len(local.points)
     assert ticks and ticks[-1] == (n, n)
@@ -145,7 +133,7 @@ def test_cli_scheduler_writes_the_same_file(cluster: str, tmp_path: Path,
     assert summary["values"] == 3
     assert cli.main([*common, "--out", str(tmp_path / "local"), "--workers", "1"]) == 0
     capsys.readouterr()
-    _same(load_sweep(tmp_path / "dask"), load_sweep(tmp_path / "local"))
+    assert load_sweep(tmp_path / "dask").same_runs(load_sweep(tmp_path / "local"))
 
 
 def test_unreachable_scheduler_is_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -52,15 +52,6 @@ def both_ways(cfg) -> SweepResult:
     return run_sweep(cfg, spec, workers=1)
 
 
-def _same_runs(a: SweepResult, b: SweepResult) -> None:
-    assert [(p.value, p.direction) for p in a.points] == [(p.value, p.direction) for p in b.points]
-    for p, q in zip(a.points, b.points, strict=True):
-        assert np.array_equal(p.poincare, q.poincare)
-        assert np.array_equal(p.amplitude, q.amplitude)
-        assert np.array_equal(p.orbit, q.orbit)
-        assert p.classification == q.classification
-
-
 def _no_nan_json(text: str) -> object:
     def reject(name: str) -> None:
         raise AssertionError(f"non-standard JSON constant {name}")
@@ -269,7 +260,7 @@ def test_save_load_round_trip(both_ways: SweepResult, tmp_path: Path) -> None:
     npz, js = save_sweep(both_ways, tmp_path / "out")
     assert npz.name == "sweep.npz" and js.name == "sweep.json"
     back = load_sweep(npz)
-    _same_runs(back, both_ways)
+    assert back.same_runs(both_ways)
     assert back.spec == both_ways.spec
     assert back.config == both_ways.config
     assert back.scheduler == both_ways.scheduler and back.provenance == both_ways.provenance
@@ -316,12 +307,12 @@ def test_results_do_not_depend_on_the_number_of_processes(cfg, both_ways: SweepR
     ticks: list[tuple[int, int]] = []
     two = run_sweep(cfg, both_ways.spec, workers=2, progress=lambda d, t: ticks.append((d, t)))
     assert two.scheduler == "local (2 processes)" and both_ways.scheduler == "local (1 process)"
-    _same_runs(two, both_ways)
+    assert two.same_runs(both_ways)
     assert ticks[-1] == (6, 6) and [d for d, _ in ticks] == sorted(d for d, _ in ticks)
     # Fixed starts are split into interleaved batches, and come back sorted by value.
     fixed = replace(both_ways.spec, initial="fixed")
     one = run_sweep(cfg, fixed, workers=1)
-    _same_runs(run_sweep(cfg, fixed, workers=2), one)
+    assert run_sweep(cfg, fixed, workers=2).same_runs(one)
     assert [p.value for p in one.points] == [2000.0, 2200.0, 2400.0]
     assert all(p.direction == "fixed" for p in one.points)
     # A fixed start is the first value of the upward chain.
@@ -335,3 +326,14 @@ def test_run_task_reports_each_value(cfg, both_ways: SweepResult) -> None:
     seen: list[float] = []
     out = run_task(config_to_dict(cfg), both_ways.spec, task, lambda r: seen.append(r.value))
     assert seen == [p.value for p in out] == list(task.values)
+
+
+def test_same_runs_sees_a_changed_section(both_ways: SweepResult) -> None:
+    import copy
+
+    other = copy.deepcopy(both_ways)
+    assert other.same_runs(both_ways)
+    other.points[3].poincare = other.points[3].poincare + 1e-15
+    assert not other.same_runs(both_ways)
+    shorter = SweepResult(both_ways.spec, both_ways.config, both_ways.points[:-1], 0.0, "x")
+    assert not shorter.same_runs(both_ways)
