@@ -11,7 +11,6 @@ import array
 import importlib.util
 import json
 import os
-import random
 import subprocess
 import sys
 import time
@@ -174,9 +173,9 @@ def test_loads_in_a_plain_child_python():
 
 
 @pytest.fixture
-def ros_domain(tmp_path, monkeypatch):
-    """A random ROS_DOMAIN_ID, discovery on this host only, and logs in a temporary folder."""
-    domain_id = random.SystemRandom().randint(1, 200)
+def ros_domain(tmp_path, monkeypatch, ros_domain_id):
+    """A ROS_DOMAIN_ID of its own (conftest), discovery on this host only, and logs in a temporary folder."""
+    domain_id = ros_domain_id
     monkeypatch.setenv("ROS_DOMAIN_ID", str(domain_id))
     monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
     monkeypatch.setenv("ROS_LOG_DIR", str(tmp_path / "ros_logs"))
