@@ -216,8 +216,11 @@ def test_zero_flow_gives_zero_force() -> None:
     assert force(0.0, 0.0, 0.0, 0.0, 0.0).tolist() == [0.0, 0.0]
     assert force(0.3 * C, -0.2 * C, 0.0, 0.0, 0.0).tolist() == [0.0, 0.0]
     # A* = Ωx − 2ẏ = 0 and B* = Ωy + 2ẋ = 0: the journal whirls at Ω/2 about the centre, no net flow.
+    # (x/C)·C need not round back to x, so A*, B* are zero only to rounding: the force is ~1e-16 N, against
+    # film forces of order 10 N here, and must be finite.
     x, y = 0.4 * C, 0.1 * C
-    assert force(x, y, -0.5 * OM * y, 0.5 * OM * x).tolist() == [0.0, 0.0]
+    f = force(x, y, -0.5 * OM * y, 0.5 * OM * x)
+    assert np.all(np.isfinite(f)) and np.abs(f).max() < 1e-12
 
 
 def test_force_is_linear_in_speed_and_velocity() -> None:
