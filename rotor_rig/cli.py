@@ -304,20 +304,8 @@ def _cmd_run_default(args: argparse.Namespace, cfg: RigConfig) -> int:
 
 
 def _import_bench() -> ModuleType:
-    """Import ``bench.solver_rtf``; ``bench/`` is a folder of the source tree, not an installed package."""
-    name = "bench.solver_rtf"
-    try:
-        return importlib.import_module(name)
-    except ModuleNotFoundError as exc:
-        if exc.name not in ("bench", name):
-            raise  # the benchmark itself lacks a dependency: report that, not a missing benchmark
-    # A console script has its bin/ directory, not the working directory, on sys.path: look beside the
-    # package (an editable install of the repository), then in the working directory.
-    for root in (Path(__file__).resolve().parents[1], Path.cwd()):
-        if (root / "bench" / "solver_rtf.py").is_file():
-            sys.path.insert(0, str(root))
-            return importlib.import_module(name)
-    raise ModuleNotFoundError(f"No module named {name!r}", name=name)
+    """Import ``bench.solver_rtf``; ``bench/`` is installed with the project (pyproject's package list)."""
+    return importlib.import_module("bench.solver_rtf")
 
 
 def _cmd_bench(args: argparse.Namespace, cfg: RigConfig | None) -> int:
