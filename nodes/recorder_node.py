@@ -4,15 +4,13 @@ from __future__ import annotations
 
 import sys
 
-import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
 
 from nodes import topics
+from nodes.spin import run_node
 from rotor_rig.bag import BagWriter
-from rotor_rig.errors import RotorRigError
 
 SUBSCRIBER_DEPTH = 1000
 
@@ -54,24 +52,7 @@ class RecorderNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = RecorderNode()
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except (RotorRigError, ValueError) as e:
-        print(f"rig_recorder: {e}", file=sys.stderr)
-        return 2
-    finally:
-        if node is not None:
-            node.close()
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node(RecorderNode, "rig_recorder", args)
 
 
 if __name__ == "__main__":

@@ -11,13 +11,11 @@ import sys
 import time
 
 import numpy as np
-import rclpy
-from rclpy._rclpy_pybind11 import RCLError
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
 from nodes import convert, topics
+from nodes.spin import run_node
 from rotor_rig.config import load_config
 from rotor_rig.errors import RotorRigError
 from rotor_rig.model import build_model
@@ -128,26 +126,7 @@ class SimulatorNode(Node):
 
 
 def main(args: list[str] | None = None) -> int:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = SimulatorNode()
-        executor = SingleThreadedExecutor()
-        executor.add_node(node)
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except RCLError:
-        if rclpy.ok():  # a publish racing the SIGINT shutdown of the context is a clean stop
-            raise
-    except (RotorRigError, ValueError) as e:
-        print(f"rig_simulator: {e}", file=sys.stderr)
-        return 2
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node(SimulatorNode, "rig_simulator", args)
 
 
 if __name__ == "__main__":
