@@ -16,6 +16,7 @@ from rotor_rig_msgs.msg import (
     SimStats,
     SpeedState,
     SpeedStatus,
+    SpeedTrajectory,
 )
 from rotor_rig_msgs.msg import SpeedCommand as SpeedCommandMsg
 from sensor_msgs.msg import TimeReference
@@ -98,9 +99,10 @@ def ground_truth_msg(t_s: float, rub_node: int, rub: RubState, bearing_nodes: tu
 
 
 def sim_stats_msg(stamp: Time, rtf: float, target_rtf: float, chunks: int, late: int, sim_t_s: float,
-                  steps: int) -> SimStats:
+                  steps: int, late_trajectories: int = 0, paused: bool = False) -> SimStats:
     msg = SimStats(real_time_factor=float(rtf), target_real_time_factor=float(target_rtf), chunks=int(chunks),
-                   late_chunks=int(late), sim_time_s=float(sim_t_s), solver_steps=int(steps))
+                   late_chunks=int(late), sim_time_s=float(sim_t_s), solver_steps=int(steps),
+                   late_trajectories=int(late_trajectories), paused=bool(paused))
     msg.header.stamp = stamp
     return msg
 
@@ -119,3 +121,18 @@ def speed_status_msg(stamp: Time, result: CommandResult) -> SpeedStatus:
                       reason=result.reason, setpoint_rpm=float(a.setpoint_rpm))
     msg.header.stamp = stamp
     return msg
+
+
+def speed_trajectory_msg(t_issued_s: float, sequence: int, command_id: int, command: str, mode: str,
+                         mode_end_s: float, knots_t_s: list[float],
+                         knots_rpm: list[float]) -> SpeedTrajectory:
+    msg = SpeedTrajectory(sequence=int(sequence), command_id=int(command_id), command=command, mode=mode,
+                          mode_end_s=float(mode_end_s), start_s=float(knots_t_s[0]),
+                          t_s=array.array("d", knots_t_s), speed_rpm=array.array("d", knots_rpm))
+    msg.header.stamp = time_msg(s_to_ns(t_issued_s))
+    return msg
+
+
+def mode_at(traj: SpeedTrajectory, t_s: float) -> str:
+    """The drive mode a trajectory message gives for time ``t_s``."""
+    return traj.mode if t_s < traj.mode_end_s else "idle"

@@ -1,128 +1,322 @@
-"""SimulatorNode: steps a `Simulator` one chunk per tick and publishes the rig's measurements.
+"""SimulatorNode: steps a `Simulator` in chunks paced to wall time and publishes the rig's measurements.
 
-The node also owns the rig's `SpeedCommander` (the speed-command logic): commands on /rig/speed_command are
-applied at the integrator's time and the new trajectory goes straight into the simulator, so the simulated
-speed never depends on message timing. /rig/setpoint mirrors the commanded setpoint once per chunk.
+The speed comes from the speed-command node as `SpeedTrajectory` messages: the node starts (and restarts
+after /rig/reset) on an initial trajectory (start_s = 0) and splices each later one in at its start_s, or,
+when it arrives after the integrator passed start_s, at the integrator's time (counted in
+SimStats.late_trajectories). So the simulated speed depends on the trajectories alone, not on when they
+arrive.
+
+Model parameters are ROS parameters named ``section.key`` (e.g. ``rub.clearance``) with the preset's values
+as defaults; ``config_file`` and ``overrides`` (``section.key=value`` strings, as ``--set``) apply too, in the
+order config_file, parameters, overrides. They are validated at start (exit 2 with the reason) and fixed while
+running: /rig/reset rebuilds with new overrides. Only ``real_time_factor`` can be set live.
 """
 
 from __future__ import annotations
 
+import math
 import sys
 import time
 
 import numpy as np
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rotor_rig_msgs.srv import Reset, StepChunks
+from std_srvs.srv import Trigger
 
 from nodes import convert, topics
 from nodes.spin import run_node
-from rotor_rig.config import load_config
-from rotor_rig.errors import RotorRigError
+from rotor_rig.config import RigConfig, config_to_dict, load_config, parse_override
+from rotor_rig.errors import ConfigError, RotorRigError
 from rotor_rig.model import build_model
-from rotor_rig.probes import ProbeBlock, default_probes, keyphasor_times
+from rotor_rig.probes import ProbeSetup, Runout, default_probes, keyphasor_times, parse_probe
 from rotor_rig.reduced_model import reduce_model
 from rotor_rig.solver.simulator import Simulator
-from rotor_rig.speed_command import CommandResult, SpeedCommander, SpeedLimits
+from rotor_rig.speed import RPM, SpeedProfile
+from rotor_rig.speed_command import CommanderStatus
 
 MAX_CHUNKS_PER_TICK = 5  # catch-up limit, so a slow tick never starves the subscriptions
+MAX_STEP_CHUNKS = 100_000  # /rig/step_chunks limit per call (1000 s of simulation at 10-ms chunks)
+START_PARAMS = ("config_file", "overrides", "chunk_s", "stats_period_s", "probes", "probe_noise_m",
+                "probe_runout_m", "probe_runout_phase_deg", "gap_voltage", "noise_seed", "start_paused")
 
 
 class SimulatorNode(Node):
     def __init__(self) -> None:
         super().__init__("rig_simulator")
-        config_file = self.declare_parameter("config_file", "").value
-        overrides = self.declare_parameter("overrides", Parameter.Type.STRING_ARRAY).value or []
-        self.rtf = float(self.declare_parameter("real_time_factor", 1.0).value)
+        self.config_file = self.declare_parameter("config_file", "").value or None
+        overrides = self.declare_parameter("overrides", Parameter.Type.STRING_ARRAY).value
+        self.base_overrides = list(overrides or [])
+        self.rtf = _check_rtf(self.declare_parameter("real_time_factor", 1.0).value)
         self.chunk_s = float(self.declare_parameter("chunk_s", 0.01).value)
-        start_rpm = float(self.declare_parameter("start_rpm", 3000.0).value)
-        self.default_rate = float(self.declare_parameter("default_rate_rpm_per_s", 500.0).value)
+        if not (math.isfinite(self.chunk_s) and 1e-4 <= self.chunk_s <= 1.0):
+            raise ConfigError("chunk_s", self.chunk_s, "a chunk length in [1e-4, 1] s")
         stats_period_s = float(self.declare_parameter("stats_period_s", 1.0).value)
-        if not (self.rtf >= 0 and self.chunk_s > 0):
-            raise ValueError(f"real_time_factor = {self.rtf} must be >= 0 and chunk_s = {self.chunk_s} > 0")
-        self.cfg = load_config(config_file or None, list(overrides))
-        self.probes = default_probes(self.cfg)
-        self.commander = SpeedCommander(SpeedLimits.from_config(self.cfg), start_rpm, 0.0)
-        self.sim = Simulator(reduce_model(build_model(self.cfg)), self.commander.profile_at(0.0))
+        if not (math.isfinite(stats_period_s) and stats_period_s > 0):
+            raise ConfigError("stats_period_s", stats_period_s, "a period > 0 s")
+        self.model_keys = self._declare_model_parameters()
+        self.cfg = self._config([])
+        self.setup = self._probe_setup(self.cfg)
+        self.reduced = reduce_model(build_model(self.cfg))
+        self.paused = bool(self.declare_parameter("start_paused", False).value)
+        # After every declaration: the callback also vets declarations, and would refuse the start-only ones.
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+
         self.pub = {t.name: self.create_publisher(t.msgtype, t.name, t.qos) for t in
-                    (topics.CLOCK, topics.PROBES, topics.KEYPHASOR, topics.SPEED, topics.SETPOINT,
-                     topics.GROUND_TRUTH, topics.STATS, topics.SPEED_STATUS)}
-        self.create_subscription(topics.SPEED_COMMAND.msgtype, topics.SPEED_COMMAND.name, self._on_command,
-                                 topics.SPEED_COMMAND.qos)
-        self.chunks = self.late = 0
-        self._wall0 = time.monotonic()
-        self._stats_mark = (self._wall0, self.sim.t_s)
-        self._active = None
-        self._status(CommandResult(True, "", self.commander.status(0.0)))
+                    (topics.CLOCK, topics.PROBES, topics.KEYPHASOR, topics.SPEED, topics.GROUND_TRUTH,
+                     topics.STATS)}
+        self.create_subscription(topics.SPEED_TRAJECTORY.msgtype, topics.SPEED_TRAJECTORY.name,
+                                 self._on_trajectory, topics.SPEED_TRAJECTORY.qos)
+        self.create_service(Trigger, "/rig/pause", self._on_pause)
+        self.create_service(Trigger, "/rig/resume", self._on_resume)
+        self.create_service(StepChunks, "/rig/step_chunks", self._on_step_chunks)
+        self.create_service(Reset, "/rig/reset", self._on_reset)
+
+        self._restart()
         period = self.chunk_s / self.rtf if self.rtf > 0 else 0.0
         self.timer = self.create_timer(period, self._tick)
         self.create_timer(stats_period_s, self._publish_stats)
 
-    def _tick(self) -> None:
-        for _ in range(MAX_CHUNKS_PER_TICK):
-            if self.rtf > 0 and (self.chunks * self.chunk_s / self.rtf) > time.monotonic() - self._wall0:
-                return  # not yet due
+    # -- configuration ---------------------------------------------------------------------------------------
+    def _declare_model_parameters(self) -> dict[str, object]:
+        """Every configuration key as a parameter ``section.key``, default = the config file's or preset's."""
+        base = config_to_dict(load_config(self.config_file))
+        declared = {}
+        for section, values in base.items():
+            for key, default in values.items():
+                name = f"{section}.{key}"
+                desc = ParameterDescriptor(dynamic_typing=True, description=f"rig configuration {name}")
+                declared[name] = default
+                self.declare_parameter(name, default, desc)
+        return declared
+
+    def _config(self, reset_overrides: list[str]) -> RigConfig:
+        """The configuration: config_file, then parameters that differ from it, then the override strings."""
+        cfg = load_config(self.config_file)
+        changed = {}
+        for name, default in self.model_keys.items():
+            value = self.get_parameter(name).value
+            value = list(value) if isinstance(value, (list, tuple)) or hasattr(value, "tolist") else value
+            if value != default:
+                changed[name] = value
+        if changed:
+            cfg = cfg.with_overrides(changed)
+        overrides = [*self.base_overrides, *reset_overrides]
+        if overrides:
+            cfg = cfg.with_overrides(dict(parse_override(t) for t in overrides))
+        return cfg
+
+    def _probe_setup(self, cfg: RigConfig) -> ProbeSetup:
+        specs = self.declare_parameter("probes", Parameter.Type.STRING_ARRAY).value
+        probes = tuple(parse_probe(s) for s in specs) if specs else default_probes(cfg)
+        for p in probes:
+            if p.node > cfg.n_nodes:
+                raise ConfigError("probes", f"{p.name}:{p.node}", f"a node number in 1..{cfg.n_nodes}")
+        noise = float(self.declare_parameter("probe_noise_m", 0.0).value)
+        amps = list(self.declare_parameter("probe_runout_m", Parameter.Type.DOUBLE_ARRAY).value or [])
+        phases = self.declare_parameter("probe_runout_phase_deg", Parameter.Type.DOUBLE_ARRAY).value
+        phases = list(phases or [])
+        gap_voltage = bool(self.declare_parameter("gap_voltage", False).value)
+        seed = int(self.declare_parameter("noise_seed", 0).value)
+        runout = Runout(tuple(amps), tuple(phases)) if amps else None
+        if phases and not amps:
+            raise ConfigError("probe_runout_phase_deg", phases, "needs probe_runout_m (one amplitude each)")
+        return ProbeSetup(probes, noise, runout, gap_voltage, seed)
+
+    def _on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
+        for p in params:
+            if p.name == "real_time_factor":
+                try:
+                    _check_rtf(p.value)
+                except ConfigError as e:
+                    return SetParametersResult(successful=False, reason=str(e))
+            elif p.name == "use_sim_time":
+                if p.value:
+                    return SetParametersResult(successful=False,
+                                               reason="use_sim_time: the simulator publishes /clock itself")
+            elif p.name in self.model_keys:
+                reason = (f"{p.name} is fixed while running: call /rig/reset with overrides "
+                          f"['{p.name}=<value>'] to rebuild the model")
+                return SetParametersResult(successful=False, reason=reason)
+            elif p.name in START_PARAMS:
+                return SetParametersResult(successful=False, reason=f"{p.name} is read at start only")
+        for p in params:
+            if p.name == "real_time_factor":
+                self._set_rtf(float(p.value))
+        return SetParametersResult(successful=True)
+
+    # -- run state -------------------------------------------------------------------------------------------
+    def _restart(self) -> None:
+        """Back to t = 0, waiting for an initial trajectory; publishes /clock 0 so the speed node restarts."""
+        self.sim: Simulator | None = None
+        self.chunks = self.late = self.late_traj = 0
+        self._pending: list = []  # trajectories received before the initial one (applied after it, in order)
+        self._mode_msg = None
+        self._anchor()
+        self.pub[topics.CLOCK.name].publish(convert.clock_msg(0.0))
+
+    def _anchor(self) -> None:
+        """Restart the pacing: chunk k from now on is due (k - chunks + 1) chunk periods from now."""
+        self._wall0 = time.monotonic()
+        self._chunk0 = self.chunks
+        self._stats_mark = (self._wall0, self.sim.t_s if self.sim else 0.0)
+
+    def _set_rtf(self, rtf: float) -> None:
+        self.rtf = rtf
+        self._anchor()
+        self.timer.timer_period_ns = int(self.chunk_s / rtf * 1e9) if rtf > 0 else 0
+        self.timer.reset()
+
+    def _on_trajectory(self, msg) -> None:
+        if self.sim is None:
+            if msg.start_s != 0.0:
+                return  # from before a reset: the speed node answers our /clock 0 with a new initial one
+            profile = SpeedProfile.from_knots(list(msg.t_s), np.asarray(msg.speed_rpm) * RPM)
             try:
-                self._step()
+                self.sim = Simulator(self.reduced, profile)
             except RotorRigError as e:
-                self.get_logger().error(f"simulation stopped: {e}")
-                self.timer.cancel()
+                self.get_logger().error(f"initial trajectory rejected: {e}")
+                return
+            self._mode_msg = msg
+            self._anchor()
+            self.get_logger().info(f"started on trajectory {msg.sequence} at {msg.speed_rpm[0]:g} rpm")
+            return
+        t_int = self.sim.integrator_t_s
+        t_apply = max(msg.start_s, t_int)
+        if t_apply > msg.start_s:
+            self.late_traj += 1
+            late = t_apply - msg.start_s
+            self.get_logger().warning(f"trajectory {msg.sequence} arrived {late:.4f} s after "
+                                      f"its start {msg.start_s:.4f} s: applied from {t_apply:.4f} s")
+        try:
+            self.sim.update_profile(self.sim.profile.spliced(t_apply, list(msg.t_s), list(msg.speed_rpm)))
+        except (RotorRigError, ValueError) as e:
+            self.get_logger().error(f"trajectory {msg.sequence} rejected: {e}")
+            return
+        self._mode_msg = msg
+
+    def _tick(self) -> None:
+        if self.paused or self.sim is None:
+            return
+        for _ in range(MAX_CHUNKS_PER_TICK):
+            if self.rtf > 0 and self._due(self.chunks) > time.monotonic():
+                return  # not yet due
+            if not self._step_or_stop():
                 return
             if self.rtf == 0:
                 return
 
+    def _due(self, k: int) -> float:
+        """Wall time at which chunk k (0-based since the anchor) may start: its sim start time has come."""
+        return self._wall0 + (k - self._chunk0) * self.chunk_s / self.rtf
+
+    def _step_or_stop(self) -> bool:
+        try:
+            self._step()
+            return True
+        except RotorRigError as e:
+            # A diverged or invalid run stops here; the node stays up (paused) so its last outputs and
+            # services remain available, and the supervisor sees the error in the log.
+            self.get_logger().error(f"simulation stopped at t = {self.sim.t_s:.4f} s: {e}")
+            self.paused = True
+            return False
+
     def _step(self) -> None:
         sim = self.sim
         chunk = sim.advance(self.chunk_s)
+        k = self.chunks
         self.chunks += 1
-        if self.rtf > 0 and time.monotonic() - self._wall0 > self.chunks * self.chunk_s / self.rtf:
+        if self.rtf > 0 and not self.paused and time.monotonic() > self._due(k + 1):
             self.late += 1
         if len(chunk.t_s) == 0:
             return
         t_end = sim.t_s
-        self.pub[topics.PROBES.name].publish(convert.probe_block_msg(ProbeBlock.from_chunk(sim, chunk,
-                                                                                          self.probes)))
+        self.pub[topics.PROBES.name].publish(convert.probe_block_msg(self.setup.block(sim, chunk)))
         for t_kp in keyphasor_times(chunk):
             self.pub[topics.KEYPHASOR.name].publish(convert.keyphasor_msg(float(t_kp)))
         t_last = float(chunk.t_s[-1])
-        status = self.commander.status(t_last)
         w = chunk.speed_rad_s
         accel = (w[-1] - w[-2]) * chunk.fs_hz if len(w) > 1 else 0.0
+        prof = sim.profile
+        mode = convert.mode_at(self._mode_msg, t_last) if self._mode_msg is not None else "idle"
+        status = CommanderStatus(t_last, float(prof.omega(t_last) / RPM), mode, "", 0)
         self.pub[topics.SPEED.name].publish(convert.speed_state_msg(t_last, w[-1], accel, chunk.phase_rad[-1],
                                                                     status))
-        prof = self.commander.profile
-        self.pub[topics.SETPOINT.name].publish(convert.speed_state_msg(
-            t_last, prof.omega(t_last), (prof.omega(t_last + 1e-3) - prof.omega(t_last)) / 1e-3,
-            prof.phase(t_last), status))
         bxy = [[float(a[-1]) for a in sim.node_xy(chunk, n)] for n in self.cfg.bearing.nodes]
         self.pub[topics.GROUND_TRUTH.name].publish(convert.ground_truth_msg(
             t_last, self.cfg.rub.node, sim.contact(chunk), tuple(self.cfg.bearing.nodes),
             sim.eccentricity_ratios(chunk), np.asarray(bxy)))
-        if (status.command_id, status.mode) != self._active:
-            self._status(CommandResult(True, "", status))
         self.pub[topics.CLOCK.name].publish(convert.clock_msg(t_end))
 
-    def _on_command(self, msg) -> None:
-        t_apply = self.sim.integrator_t_s
-        result = self.commander.apply(convert.speed_command_from_msg(msg, self.default_rate), t_apply)
-        if result.accepted:
-            self.sim.update_profile(self.commander.profile_at(t_apply))
-        self.get_logger().info(f"command {msg.command} id {msg.id}: "
-                               f"{'accepted' if result.accepted else 'rejected: ' + result.reason}")
-        self._status(result)
+    # -- services --------------------------------------------------------------------------------------------
+    def _on_pause(self, request, response):
+        response.success, response.message = True, "paused" if not self.paused else "already paused"
+        self.paused = True
+        return response
 
-    def _status(self, result: CommandResult) -> None:
-        self._active = (result.active.command_id, result.active.mode)
-        self.pub[topics.SPEED_STATUS.name].publish(
-            convert.speed_status_msg(self.get_clock().now().to_msg(), result))
+    def _on_resume(self, request, response):
+        if self.sim is None:
+            self.paused = False
+            response.success, response.message = True, "resumed; waiting for the initial speed trajectory"
+            return response
+        was = self.paused
+        self.paused = False
+        self._anchor()
+        response.success = True
+        response.message = f"resumed at t = {self.sim.t_s:.4f} s" if was else "not paused"
+        return response
+
+    def _on_step_chunks(self, request, response):
+        n = int(request.count)
+        if not self.paused:
+            response.success, response.message = False, "not paused: call /rig/pause first"
+        elif self.sim is None:
+            response.success, response.message = False, "no speed trajectory yet (is the speed node running?)"
+        elif not 1 <= n <= MAX_STEP_CHUNKS:
+            response.success, response.message = False, f"count = {n}: in 1..{MAX_STEP_CHUNKS}"
+        else:
+            for i in range(n):  # paused: _step counts no late chunks
+                if not self._step_or_stop():
+                    response.success = False
+                    response.message = f"stopped after {i} of {n} chunks (see the log)"
+                    return response
+            response.success, response.message = True, f"stepped {n} chunks to t = {self.sim.t_s:.4f} s"
+        return response
+
+    def _on_reset(self, request, response):
+        try:
+            cfg = self._config(list(request.overrides))
+            reduced = reduce_model(build_model(cfg))
+        except RotorRigError as e:
+            response.success, response.message = False, str(e)
+            return response
+        self.cfg, self.reduced = cfg, reduced
+        self._restart()
+        response.success = True
+        response.message = f"reset with {list(request.overrides)}; waiting for the initial trajectory"
+        self.get_logger().info(response.message)
+        return response
 
     def _publish_stats(self) -> None:
-        now, t_sim = time.monotonic(), self.sim.t_s
+        now, t_sim = time.monotonic(), self.sim.t_s if self.sim else 0.0
         wall0, sim0 = self._stats_mark
         self._stats_mark = (now, t_sim)
         rtf = (t_sim - sim0) / (now - wall0) if now > wall0 else 0.0
         msg = convert.sim_stats_msg(self.get_clock().now().to_msg(), rtf, self.rtf, self.chunks, self.late,
-                                    t_sim, self.sim.stats.steps)
+                                    t_sim, self.sim.stats.steps if self.sim else 0, self.late_traj,
+                                    self.paused or self.sim is None)
         self.pub[topics.STATS.name].publish(msg)
+
+
+def _check_rtf(value: object) -> float:
+    try:
+        rtf = float(value)
+    except (TypeError, ValueError):
+        rtf = math.nan
+    if not (math.isfinite(rtf) and 0 <= rtf <= 1000):
+        raise ConfigError("real_time_factor", value, "a pace in [0, 1000] (0: as fast as possible)")
+    return rtf
 
 
 def main(args: list[str] | None = None) -> int:

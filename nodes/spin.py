@@ -1,6 +1,7 @@
 """The process main of every rig node: spin one node on a SingleThreadedExecutor until Ctrl-C or shutdown.
 
-Bad configuration (a `RotorRigError` or `ValueError` from the node's constructor or callbacks) exits with
+Bad configuration (a `RotorRigError`, `ValueError` or rclpy `ParameterException`, e.g. a parameter of the
+wrong type, from the node's constructor or callbacks) exits with
 code 2 and one line naming what is wrong; a shutdown or SIGINT exits 0 after the node's ``close()`` (if it
 has one) and ``destroy_node()``.
 """
@@ -12,6 +13,7 @@ from collections.abc import Callable, Sequence
 
 import rclpy
 from rclpy._rclpy_pybind11 import RCLError
+from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 
@@ -32,7 +34,7 @@ def run_node(make_node: Callable[[], Node], name: str, args: Sequence[str] | Non
     except RCLError:
         if rclpy.ok():  # a publish racing the SIGINT shutdown of the context is a clean stop
             raise
-    except (RotorRigError, ValueError) as e:
+    except (RotorRigError, ValueError, ParameterException) as e:
         print(f"{name}: {e}", file=sys.stderr)
         return 2
     finally:

@@ -4,9 +4,18 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
-from rotor_rig_msgs.msg import GroundTruth, ProbeBlock, SimStats, SpeedCommand, SpeedState, SpeedStatus
+from rotor_rig_msgs.msg import (
+    GroundTruth,
+    ProbeBlock,
+    SimStats,
+    SpeedCommand,
+    SpeedState,
+    SpeedStatus,
+    SpeedTrajectory,
+)
 from sensor_msgs.msg import TimeReference
 
 from rotor_rig.bag import QosProfile
@@ -38,9 +47,13 @@ KEYPHASOR = Topic("/rig/keyphasor", TimeReference, "sensor_msgs/msg/TimeReferenc
 SPEED = Topic("/rig/speed", SpeedState, "rotor_rig_msgs/msg/SpeedState", _qos(10))
 SPEED_COMMAND = Topic("/rig/speed_command", SpeedCommand, "rotor_rig_msgs/msg/SpeedCommand", _qos(10))
 SPEED_STATUS = Topic("/rig/speed_status", SpeedStatus, "rotor_rig_msgs/msg/SpeedStatus", _qos(1, True))
-SETPOINT = Topic("/rig/setpoint", SpeedState, "rotor_rig_msgs/msg/SpeedState", _qos(10))
+SPEED_TRAJECTORY = Topic("/rig/speed_trajectory", SpeedTrajectory, "rotor_rig_msgs/msg/SpeedTrajectory",
+                         _qos(1, True))
 GROUND_TRUTH = Topic("/rig/ground_truth", GroundTruth, "rotor_rig_msgs/msg/GroundTruth", _qos(10))
 STATS = Topic("/rig/stats", SimStats, "rotor_rig_msgs/msg/SimStats", _qos(10))
 
-#: What the recorder stores by default: every rig topic the simulator node publishes, and the commands.
-RECORDED = (CLOCK, PROBES, KEYPHASOR, SPEED, SETPOINT, SPEED_COMMAND, SPEED_STATUS, GROUND_TRUTH, STATS)
+DIAGNOSTICS = Topic("/diagnostics", DiagnosticArray, "diagnostic_msgs/msg/DiagnosticArray", _qos(10))
+
+#: What the recorder stores by default: every rig topic, commands included (/diagnostics once it runs).
+RECORDED = (CLOCK, PROBES, KEYPHASOR, SPEED, SPEED_COMMAND, SPEED_TRAJECTORY, SPEED_STATUS, GROUND_TRUTH,
+            STATS)

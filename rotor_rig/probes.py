@@ -106,6 +106,65 @@ def default_probes(cfg: RigConfig) -> tuple[Probe, ...]:
                  for p in (Probe(f"{name}_x", node, 135.0), Probe(f"{name}_y", node, 45.0)))
 
 
+def parse_probe(text: str) -> Probe:
+    """A probe from ``"NAME:NODE:ANGLE_DEG"``, e.g. ``"disk2_x:8:135"``; ConfigError names a bad field."""
+    fields = text.split(":")
+    if len(fields) != 3:
+        raise ConfigError("probes", text, "entries NAME:NODE:ANGLE_DEG, e.g. disk2_x:8:135")
+    name, node, angle = (f.strip() for f in fields)
+    try:
+        node_i = int(node)
+    except ValueError:
+        raise ConfigError("probes", text, "NODE must be an integer node number >= 1") from None
+    try:
+        angle_f = float(angle)
+    except ValueError:
+        raise ConfigError("probes", text, "ANGLE_DEG must be a number (deg from +x towards +y)") from None
+    return Probe(name, node_i, angle_f)
+
+
+@dataclass(frozen=True)
+class ProbeSetup:
+    """The instrumentation of a run: which probes, and what they add to the true displacement.
+
+    Attributes
+    ----------
+    probes : tuple of Probe
+    noise_m : float
+        White-noise standard deviation (m, >= 0); 0 for none.
+    runout : Runout or None
+        One runout pattern for every probe track.
+    gap_voltage : bool
+        Output volts (``-10 + 7.87e3 d``) instead of metres.
+    seed : int
+        Noise seed (>= 0); the same seed gives the same noise whatever the chunking.
+    """
+
+    probes: tuple[Probe, ...]
+    noise_m: float = 0.0
+    runout: Runout | None = None
+    gap_voltage: bool = False
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if not self.probes:
+            raise ConfigError("probes", self.probes, "at least one probe")
+        if not (np.isfinite(self.noise_m) and self.noise_m >= 0):
+            raise ConfigError("probe_noise_m", self.noise_m, "a finite standard deviation >= 0 (m)")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)) or self.seed < 0:
+            raise ConfigError("noise_seed", self.seed, "an integer >= 0")
+
+    @staticmethod
+    def default(cfg: RigConfig) -> ProbeSetup:
+        """`default_probes`, no noise, no runout, metres."""
+        return ProbeSetup(default_probes(cfg))
+
+    def block(self, sim: Simulator, chunk: Chunk) -> ProbeBlock:
+        """What these probes read over ``chunk`` (see `ProbeBlock.from_chunk`)."""
+        return ProbeBlock.from_chunk(sim, chunk, self.probes, noise=self.noise_m or None, runout=self.runout,
+                                     gap_voltage=self.gap_voltage, rng=int(self.seed))
+
+
 def keyphasor_times(chunk: Chunk) -> np.ndarray:
     """Keyphasor instants of a chunk (s), φ = 2πk exactly; a read-only copy."""
     t = np.array(chunk.keyphasor_t_s, dtype=float)

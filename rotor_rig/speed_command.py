@@ -217,6 +217,23 @@ class SpeedCommander:
             return CommanderStatus(float(t_s), self.setpoint_rpm(t_s), "idle", "", 0)
         return CommanderStatus(float(t_s), self.setpoint_rpm(t_s), act.mode, act.command, act.command_id)
 
+    @property
+    def last_command_s(self) -> float:
+        """Time the latest command was applied (s); a new one may not be applied before it."""
+        return self._t_last
+
+    def knots_from(self, t_s: float) -> tuple[list[float], list[float]]:
+        """The trajectory from ``t_s`` on as knots (s, rpm), the first at ``t_s`` itself."""
+        i = int(np.searchsorted(self._t, t_s, side="right"))
+        return [float(t_s)] + self._t[i:], [self.setpoint_rpm(t_s)] + self._rpm[i:]
+
+    def mode_until(self, t_s: float) -> tuple[str, float]:
+        """The mode at ``t_s`` and when it ends (s; inf when open-ended, e.g. a latched e-stop)."""
+        act = next(a for a in reversed(self._activities) if a.t_start <= t_s or a is self._activities[0])
+        if t_s >= act.t_end and act.mode != "estop":
+            return "idle", math.inf
+        return act.mode, math.inf if act.mode == "estop" else act.t_end
+
     # -- commands --------------------------------------------------------------------------------------------
     def apply(self, cmd: SpeedCommand, t_s: float) -> CommandResult:
         """Apply ``cmd`` from time ``t_s`` (s, not before the last command's time), or reject it unchanged."""

@@ -15,6 +15,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/SpeedCommand.msg"
   "msg/SpeedState.msg"
   "msg/SpeedStatus.msg"
+  "msg/SpeedTrajectory.msg"
   "srv/Reset.srv"
   "srv/StepChunks.srv"
   DEPENDENCIES std_msgs

@@ -38,3 +38,14 @@ def ros_domain_id() -> Iterator[int]:
             lock.unlink(missing_ok=True)
         return
     raise RuntimeError(f"all ROS domain ids 1..101 are held (lock files in {_LOCKS})")
+
+
+@pytest.fixture
+def ros_env(tmp_path, monkeypatch, ros_domain_id) -> dict[str, str]:
+    """The environment of a test's ROS processes (and of the test's own node): its own domain, localhost
+    discovery, a temporary ROS_LOG_DIR; the repository on PYTHONPATH."""
+    env = {"ROS_DOMAIN_ID": str(ros_domain_id), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
+           "ROS_LOG_DIR": str(tmp_path / "ros_log")}
+    for k, v in env.items():
+        monkeypatch.setenv(k, v)
+    return {**os.environ, **env, "PYTHONPATH": str(Path(__file__).resolve().parents[2])}

@@ -32,6 +32,7 @@ from rotor_rig_msgs.msg import (
     SpeedCommand,
     SpeedState,
     SpeedStatus,
+    SpeedTrajectory,
 )
 from rotor_rig_msgs.srv import Reset, StepChunks
 from std_msgs.msg import Header
@@ -96,7 +97,11 @@ SAMPLES = {
                   BearingState(node=15, eccentricity_ratio=0.6, x_m=-1e-6, y_m=-2e-6)],
     ),
     "SimStats": lambda: SimStats(header=_header(), real_time_factor=1.02, target_real_time_factor=1.0,
-                                 chunks=2**33, late_chunks=3, sim_time_s=1234.5, solver_steps=2**45),
+                                 chunks=2**33, late_chunks=3, sim_time_s=1234.5, solver_steps=2**45,
+                                 late_trajectories=2, paused=True),
+    "SpeedTrajectory": lambda: SpeedTrajectory(header=_header(), sequence=3, command_id=42, command="runup",
+                                               mode="ramp", mode_end_s=12.5, start_s=2.0,
+                                               t_s=[2.0, 5.0, 12.5], speed_rpm=[1000.0, 1000.0, 4750.0]),
 }
 
 SERVICES = {

@@ -1,17 +1,12 @@
-"""The running rig graph: simulator and recorder as separate processes, checked from a test-side node.
+"""The running rig: simulator, speed-command node and recorder as separate processes over Fast DDS.
 
 Each test runs on its own ROS_DOMAIN_ID with discovery limited to localhost and a temporary ROS_LOG_DIR. The
-simulator runs in real time, so the test waits on conditions (never fixed sleeps), a few seconds in all.
+simulator runs in real time, so the tests wait on conditions (never fixed sleeps), a few seconds each.
 """
 
 from __future__ import annotations
 
-import os
-import signal
-import subprocess
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -20,51 +15,33 @@ pytestmark = pytest.mark.ros
 
 rclpy = pytest.importorskip("rclpy")
 from rclpy.serialization import deserialize_message  # noqa: E402
-from rotor_rig_msgs.msg import ProbeBlock, SpeedCommand, SpeedState, SpeedStatus  # noqa: E402
+from rotor_rig_msgs.msg import (  # noqa: E402
+    ProbeBlock,
+    SimStats,
+    SpeedCommand,
+    SpeedState,
+    SpeedStatus,
+    SpeedTrajectory,
+)
+from std_srvs.srv import Trigger  # noqa: E402
 
 from nodes import topics  # noqa: E402
+from tests.nodes._graph import (  # noqa: E402
+    FS_HZ,
+    N_CHANNELS,
+    N_SAMPLES,
+    call,
+    contiguous,
+    has_subscriber,
+    spin_until,
+    start,
+    stop,
+)
 
-REPO = Path(__file__).resolve().parents[2]
-N_CHANNELS, N_SAMPLES, FS_HZ = 8, 256, 25_600.0
-
-
-def _start(module: str, env: dict[str, str], *params: str, log: Path) -> subprocess.Popen:
-    args = [sys.executable, "-m", module, "--ros-args"]
-    for p in params:
-        args += ["-p", p]
-    return subprocess.Popen(args, cwd=REPO, env=env, stdout=log.open("w"), stderr=subprocess.STDOUT)
-
-
-def _stop(proc: subprocess.Popen, timeout_s: float = 10.0) -> int:
-    if proc.poll() is None:
-        proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(timeout_s)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
-    return proc.returncode
+RAMP_RPM_PER_S = 1000.0
 
 
-def _spin_until(node, cond, timeout_s: float, what: str, procs=()) -> None:
-    deadline = time.monotonic() + timeout_s
-    while not cond():
-        for p in procs:
-            assert p.poll() is None, f"{p.args[2]} exited with {p.returncode} while waiting for {what}"
-        assert time.monotonic() < deadline, f"timed out after {timeout_s} s waiting for {what}"
-        rclpy.spin_once(node, timeout_sec=0.05)
-
-
-@pytest.fixture
-def ros_env(tmp_path, monkeypatch, ros_domain_id) -> dict[str, str]:
-    env = {"ROS_DOMAIN_ID": str(ros_domain_id), "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST",
-           "ROS_LOG_DIR": str(tmp_path / "ros_log")}
-    for k, v in env.items():
-        monkeypatch.setenv(k, v)
-    return {**os.environ, **env, "PYTHONPATH": str(REPO)}
-
-
-def _bag_count(bag_dir: Path, topic: str) -> int:
+def _bag_count(bag_dir, topic: str) -> int:
     """Messages on ``topic`` in the bag as last committed (0 while it is not there or mid-commit)."""
     from rosbags.rosbag2 import Reader
 
@@ -76,23 +53,26 @@ def _bag_count(bag_dir: Path, topic: str) -> int:
         return 0
 
 
-def _gaps(indices: list[int]) -> list[tuple[int, int, int]]:
-    """(position, index before, index after) wherever first_sample_index does not advance by one block."""
-    d = np.diff(indices)
-    return [(int(i), indices[i], indices[i + 1]) for i in np.flatnonzero(d != N_SAMPLES)]
+def _read_bag(bag_dir) -> dict[str, list[tuple[int, bytes]]]:
+    from rosbags.rosbag2 import Reader
+
+    out: dict[str, list[tuple[int, bytes]]] = {}
+    with Reader(bag_dir) as reader:
+        for conn, t_ns, data in reader.messages():
+            out.setdefault(conn.topic, []).append((t_ns, bytes(data)))
+        types = {c.topic: c.msgtype for c in reader.connections}
+    assert types[topics.PROBES.name] == "rotor_rig_msgs/msg/ProbeBlock"
+    return out
 
 
-def _contiguous(indices: list[int]) -> bool:
-    assert len(indices) > 1 and not _gaps(indices), (len(indices), _gaps(indices)[:5])
-    return True
-
-
-def test_rig_graph(ros_env, tmp_path) -> None:
+def test_rig_follows_commands_records_and_matches_the_offline_simulation(ros_env, tmp_path) -> None:
     bag_dir = tmp_path / "bag"
     procs = [
-        _start("nodes.recorder_node", ros_env, f"bag_dir:={bag_dir}", log=tmp_path / "recorder.log"),
-        _start("nodes.simulator_node", ros_env, "real_time_factor:=1.0", "start_rpm:=3000.0",
-               "stats_period_s:=0.2", log=tmp_path / "simulator.log"),
+        start("nodes.recorder_node", ros_env, f"bag_dir:={bag_dir}", "use_sim_time:=true",
+              log=tmp_path / "recorder.log"),
+        start("nodes.simulator_node", ros_env, "real_time_factor:=1.0", "stats_period_s:=0.2",
+              "start_paused:=true", log=tmp_path / "simulator.log"),
+        start("nodes.speed_command_node", ros_env, "start_rpm:=3000.0", log=tmp_path / "speed.log"),
     ]
     rclpy.init()
     node = rclpy.create_node("rig_graph_test")
@@ -103,17 +83,21 @@ def test_rig_graph(ros_env, tmp_path) -> None:
         # A deep reader queue: a keep-last reader that falls behind drops its oldest blocks (a loaded host).
         deep = rclpy.qos.QoSProfile(depth=2000)
         node.create_subscription(ProbeBlock, topics.PROBES.name, blocks.append, deep)
-        node.create_subscription(SpeedState, topics.SPEED.name, speeds.append, topics.SPEED.qos)
+        node.create_subscription(SpeedState, topics.SPEED.name, speeds.append, deep)
         status_qos = rclpy.qos.QoSProfile(depth=10, durability=topics.SPEED_STATUS.qos.durability)
         node.create_subscription(SpeedStatus, topics.SPEED_STATUS.name, statuses.append, status_qos)
         cmd_pub = node.create_publisher(SpeedCommand, topics.SPEED_COMMAND.name, topics.SPEED_COMMAND.qos)
 
-        # Probe blocks: 8 channels x 256 samples at 25.6 kHz, contiguous.
-        _spin_until(node, lambda: len(blocks) >= 30, 30.0, "30 probe blocks", procs)
-        # The recorder is recording (its bag, committed each second, holds probe blocks) before the
-        # commands whose answers the bag must hold.
-        _spin_until(node, lambda: _bag_count(bag_dir, topics.PROBES.name) > 0, 15.0,
-                    "probe blocks in the recorder's bag", procs)
+        # Started paused; resumed once the recorder listens to every topic, so the bag holds the whole run.
+        spin_until(node, lambda: all(has_subscriber(node, t.name, "rig_recorder") for t in topics.RECORDED),
+                   30.0, "the recorder's subscriptions", procs)
+        resume = node.create_client(Trigger, "/rig/resume")
+        resumed = call(node, resume, Trigger.Request(), 30.0, "/rig/resume")
+        assert resumed.success, resumed.message
+
+        # Probe blocks: 8 channels x 256 samples at 25.6 kHz, contiguous, from sample 0.
+        spin_until(node, lambda: len(blocks) >= 30, 30.0, "30 probe blocks", procs)
+        assert blocks[0].first_sample_index == 0
         b = blocks[-1]
         assert (b.sample_rate_hz, b.samples_per_channel) == (FS_HZ, N_SAMPLES)
         assert len(b.channel_names) == N_CHANNELS and len(b.data) == N_CHANNELS * N_SAMPLES
@@ -121,46 +105,87 @@ def test_rig_graph(ros_env, tmp_path) -> None:
         assert np.all(np.isfinite(np.frombuffer(b.data, dtype=np.float64)))
         stamp_ns = b.header.stamp.sec * 10**9 + b.header.stamp.nanosec
         assert stamp_ns == round(b.first_sample_index / FS_HZ * 1e9)
-        assert _contiguous([m.first_sample_index for m in blocks])
+        assert contiguous([m.first_sample_index for m in blocks])
 
-        # A goto is accepted and the speed moves towards the target.
-        _spin_until(node, lambda: cmd_pub.get_subscription_count() > 0, 10.0, "the speed_command subscriber")
-        cmd_pub.publish(SpeedCommand(command="goto", target_rpm=3500.0, rate_rpm_per_s=1000.0, id=1))
-        _spin_until(node, lambda: any(s.active_id == 1 and s.accepted for s in statuses), 10.0,
-                    "the goto accepted", procs)
-        _spin_until(node, lambda: speeds and speeds[-1].speed_rpm > 3200.0, 10.0, "speed > 3200 rpm", procs)
-        assert speeds[-1].setpoint_rpm <= 3500.0 + 1e-9
+        # A run-up ramps the speed as asked: 1000 rpm/s from 3000 to 3600 rpm, then holds there.
+        # Matched by the speed node itself, not only by the recorder, which records the commands too.
+        spin_until(node, lambda: has_subscriber(node, topics.SPEED_COMMAND.name, "rig_speed_command"), 10.0,
+                   "the speed node's subscription", procs)
+        cmd_pub.publish(SpeedCommand(command="runup", from_rpm=3000.0, to_rpm=3600.0,
+                                     rate_rpm_per_s=RAMP_RPM_PER_S, id=1))
+        spin_until(node, lambda: any(s.active_id == 1 and s.accepted for s in statuses), 10.0,
+                   "the run-up accepted", procs)
+        spin_until(node, lambda: speeds[-1].speed_rpm >= 3600.0 - 1e-9 and speeds[-1].mode == "idle", 10.0,
+                   "the run-up to end at 3600 rpm", procs)
+        t = np.array([s.header.stamp.sec + 1e-9 * s.header.stamp.nanosec for s in speeds])
+        rpm = np.array([s.speed_rpm for s in speeds])
+        ramp = (rpm > 3010.0) & (rpm < 3590.0)
+        assert ramp.sum() >= 40, ramp.sum()  # about 0.6 s of chunks
+        assert np.allclose(np.diff(rpm[ramp]) / np.diff(t[ramp]), RAMP_RPM_PER_S, rtol=1e-6)
+        assert {s.mode for s in np.asarray(speeds)[ramp]} == {"ramp"}
+        assert speeds[-1].setpoint_rpm == pytest.approx(3600.0, abs=1e-9)
 
-        # A target beyond the rig's maximum speed is rejected with a reason naming the field.
+        # A target beyond the rig's maximum speed is rejected with a reason naming the field, never applied.
         cmd_pub.publish(SpeedCommand(command="goto", target_rpm=1e6, rate_rpm_per_s=1000.0, id=2))
-        _spin_until(node, lambda: any(not s.accepted for s in statuses), 10.0, "the rejection", procs)
+        spin_until(node, lambda: any(not s.accepted for s in statuses), 10.0, "the rejection", procs)
         rejected = next(s for s in statuses if not s.accepted)
-        assert "target_rpm" in rejected.reason and rejected.active_id == 1
-        n_seen = len(blocks)
-        _spin_until(node, lambda: len(blocks) >= n_seen + 100, 10.0, "100 more probe blocks", procs)
-        assert _contiguous([m.first_sample_index for m in blocks])
+        assert "target_rpm" in rejected.reason and "12000" in rejected.reason
+        n_seen = len(speeds)
+        spin_until(node, lambda: len(speeds) >= n_seen + 50, 10.0, "50 more speed states", procs)
+        assert max(s.speed_rpm for s in speeds[n_seen:]) == pytest.approx(3600.0, abs=1e-9)
+
+        # A coast-down at the default rate (rate 0 → 500 rpm/s), to have a third trajectory in the bag.
+        cmd_pub.publish(SpeedCommand(command="goto", target_rpm=3400.0, id=3))
+        spin_until(node, lambda: speeds[-1].speed_rpm <= 3400.0 + 1e-9, 10.0, "the goto to 3400 rpm", procs)
+        assert contiguous([m.first_sample_index for m in blocks])
+        codes = [stop(p) for p in procs[1:]]
+        # The recorder may lag on a loaded host: it has every block once its bag holds as many as we saw.
+        spin_until(node, lambda: _bag_count(bag_dir, topics.PROBES.name) >= len(blocks), 30.0,
+                   "the recorder to catch up", procs[:1])
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
-        codes = [_stop(p) for p in procs]
-    assert codes == [0, 0], [(tmp_path / f).read_text()[-2000:] for f in ("recorder.log", "simulator.log")]
+        codes = [stop(p) for p in procs[1:]] + [stop(procs[0])]
+    logs = {f: (tmp_path / f).read_text()[-2000:] for f in ("simulator.log", "speed.log", "recorder.log")}
+    assert codes == [0, 0, 0], logs
 
-    # The recorder's bag reads back with rosbags; its probe blocks are contiguous.
-    from rosbags.rosbag2 import Reader
-
-    with Reader(bag_dir) as reader:
-        by_topic = {c.topic: c for c in reader.connections}
-        assert {t.name for t in topics.RECORDED} <= set(by_topic)
-        assert by_topic[topics.PROBES.name].msgtype == "rotor_rig_msgs/msg/ProbeBlock"
-        raw = [data for _, _, data in reader.messages(connections=[by_topic[topics.PROBES.name]])]
-        counts = {t: sum(1 for _ in reader.messages(connections=[c])) for t, c in by_topic.items()}
-    recorded = [deserialize_message(bytes(d), ProbeBlock) for d in raw]
-    assert len(recorded) >= 100
-    assert _contiguous([m.first_sample_index for m in recorded])
-    assert all(len(m.data) == N_CHANNELS * N_SAMPLES for m in recorded)
-    assert counts[topics.SPEED_STATUS.name] >= 2  # the goto's acceptance and the rejection at least
+    bag = _read_bag(bag_dir)
+    assert {t.name for t in topics.RECORDED} <= set(bag), sorted(bag)
+    recorded = [deserialize_message(d, ProbeBlock) for _, d in bag[topics.PROBES.name]]
+    assert len(recorded) == len(blocks) >= 150
+    assert recorded[0].first_sample_index == 0
+    assert contiguous([m.first_sample_index for m in recorded])
     n = len(recorded)
-    for t in (topics.CLOCK, topics.SPEED, topics.SETPOINT, topics.GROUND_TRUTH):
-        assert counts[t.name] >= n // 2, (t.name, counts)  # once per chunk (keep last: a loaded host drops)
-    assert counts[topics.KEYPHASOR.name] >= n // 4, counts  # once per revolution: 0.5 per chunk at 3000 rpm
-    assert counts[topics.STATS.name] >= 1
+    for t in (topics.CLOCK, topics.SPEED, topics.GROUND_TRUTH):
+        assert len(bag[t.name]) >= n // 2, (t.name, len(bag[t.name]))  # once per chunk (keep last)
+    assert len(bag[topics.KEYPHASOR.name]) >= n // 4  # once per revolution: 0.5 per chunk at 3000 rpm
+    stats = [deserialize_message(d, SimStats) for _, d in bag[topics.STATS.name]]
+    assert stats and stats[-1].late_trajectories == 0
+    trajectories = [deserialize_message(d, SpeedTrajectory) for _, d in bag[topics.SPEED_TRAJECTORY.name]]
+    assert [tr.command_id for tr in trajectories] == [0, 1, 3]
+    assert len(bag[topics.SPEED_STATUS.name]) >= 4  # the start, two acceptances and the rejection at least
+
+    # The library, given the same trajectories, computes the same samples, bit for bit. Like the node it
+    # starts on the initial trajectory (which sets the error scale), then takes the later ones before they
+    # start.
+    from rotor_rig.config import load_config
+    from rotor_rig.model import build_model
+    from rotor_rig.probes import ProbeSetup
+    from rotor_rig.reduced_model import reduce_model
+    from rotor_rig.solver.simulator import Simulator
+    from rotor_rig.speed import RPM, SpeedProfile
+
+    first, *later = trajectories
+    initial = SpeedProfile.from_knots(list(first.t_s), np.asarray(first.speed_rpm) * RPM)
+    profile = initial
+    for tr in later:
+        profile = profile.spliced(tr.start_s, list(tr.t_s), list(tr.speed_rpm))
+    cfg = load_config()
+    sim = Simulator(reduce_model(build_model(cfg)), initial)
+    sim.update_profile(profile)
+    setup = ProbeSetup.default(cfg)
+    for msg in recorded:
+        block = setup.block(sim, sim.advance(0.01))
+        assert block.first_sample_index == msg.first_sample_index
+        got = np.frombuffer(msg.data, dtype=np.float64).reshape(N_CHANNELS, N_SAMPLES)
+        assert np.array_equal(got, block.data), (msg.first_sample_index, np.abs(got - block.data).max())

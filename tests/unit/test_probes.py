@@ -13,7 +13,16 @@ import pytest
 from rotor_rig.config import load_config
 from rotor_rig.errors import ConfigError
 from rotor_rig.model import build_model
-from rotor_rig.probes import Probe, ProbeBlock, Runout, default_probes, keyphasor_times, white_noise
+from rotor_rig.probes import (
+    Probe,
+    ProbeBlock,
+    ProbeSetup,
+    Runout,
+    default_probes,
+    keyphasor_times,
+    parse_probe,
+    white_noise,
+)
 from rotor_rig.reduced_model import reduce_model
 from rotor_rig.solver.simulator import Simulator
 from rotor_rig.speed import SpeedProfile
@@ -170,3 +179,15 @@ def test_bad_input(run) -> None:
     with pytest.raises(ConfigError) as e:
         ProbeBlock.from_chunk(sim, chunk, [Probe("p", 1, 0.0)], noise=1e-6, rng=-3)
     assert e.value.key == "rng"
+
+
+def test_parse_probe_and_setup_errors_name_the_field() -> None:
+    assert parse_probe(" disk2_x : 8 : 135 ") == Probe("disk2_x", 8, 135.0)
+    cases = (("disk2_x:8", "probes"), ("a:b:1", "NODE"), ("a:3:east", "ANGLE_DEG"), ("a:0:1", "node"))
+    for bad, field in cases:
+        with pytest.raises(ConfigError, match=field):
+            parse_probe(bad)
+    with pytest.raises(ConfigError, match="probe_noise_m"):
+        ProbeSetup((Probe("a", 2, 0.0),), noise_m=-1e-6)
+    with pytest.raises(ConfigError, match="noise_seed"):
+        ProbeSetup((Probe("a", 2, 0.0),), seed=-1)

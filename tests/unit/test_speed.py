@@ -54,3 +54,26 @@ def test_constant_and_negative_speed():
         SpeedProfile.from_knots([0.0, 1.0], [100.0, -1.0])
     with pytest.raises(ValueError):
         SpeedProfile.from_knots([0.0, 0.0], [1.0, 1.0])
+
+
+def test_spliced_on_time_is_the_new_trajectory_and_keeps_the_past() -> None:
+    old = SpeedProfile.from_knots([0.0, 2.0], np.array([1000.0, 2000.0]) * RPM)
+    new = old.spliced(1.0, [1.0, 1.5, 4.0], [1500.0, 1500.0, 3000.0])
+    t = np.linspace(0.0, 6.0, 601)
+    want = np.interp(t, [0.0, 1.0, 1.5, 4.0], [1000.0, 1500.0, 1500.0, 3000.0]) * RPM
+    assert np.allclose(new.omega(t), want, rtol=1e-14)
+    past = t <= 1.0
+    assert np.allclose(new.phase(t[past]), old.phase(t[past]), rtol=1e-15, atol=1e-13)
+    assert new.knots_phase[0] == old.knots_phase[0]
+    # The phase is the integral of the speed: trapezoid of the piecewise-linear knots.
+    assert new.phase(4.0) == pytest.approx(RPM * (1250.0 * 1.0 + 1500.0 * 0.5 + 2250.0 * 2.5), rel=1e-14)
+
+
+def test_spliced_late_is_delayed_and_has_no_speed_step() -> None:
+    old = SpeedProfile.from_knots([0.0, 2.0], np.array([1000.0, 2000.0]) * RPM)
+    new = old.spliced(1.2, [1.0, 2.0], [1500.0, 2500.0])  # planned for 1.0 s, applied at 1.2 s
+    assert new.omega(1.2) == pytest.approx(old.omega(1.2), rel=1e-15)
+    assert list(new.knots_t) == [0.0, 1.2, 2.2]
+    assert new.omega(2.2) == pytest.approx(2500.0 * RPM)
+    with pytest.raises(ValueError, match="t_apply_s"):
+        old.spliced(0.5, [1.0, 2.0], [1500.0, 2500.0])

@@ -159,3 +159,16 @@ def test_limits_and_initial_validated() -> None:
     cfg = load_config()
     lim = SpeedLimits.from_config(cfg)
     assert (lim.min_rpm, lim.max_rpm) == (cfg.solver.min_speed_rpm, cfg.solver.max_speed_rpm)
+
+
+def test_knots_from_and_mode_until_describe_the_published_trajectory() -> None:
+    c = commander()
+    c.apply(SpeedCommand("runup", from_rpm=3000.0, to_rpm=4000.0, rate_rpm_per_s=500.0, id=4), 1.0)
+    assert c.knots_from(1.0) == ([1.0, 3.0], [3000.0, 4000.0])
+    t, rpm = c.knots_from(2.0)  # mid-ramp: the first knot is the setpoint there
+    assert t == [2.0, 3.0] and rpm == pytest.approx([3500.0, 4000.0])
+    assert c.mode_until(1.5) == ("ramp", 3.0)
+    assert c.mode_until(3.5) == ("idle", math.inf)
+    assert c.last_command_s == 1.0
+    c.apply(SpeedCommand("estop", id=5), 4.0)
+    assert c.mode_until(100.0) == ("estop", math.inf)
