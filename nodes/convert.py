@@ -133,6 +133,8 @@ def speed_trajectory_msg(t_issued_s: float, sequence: int, command_id: int, comm
     return msg
 
 
-def mode_at(traj: SpeedTrajectory, t_s: float) -> str:
-    """The drive mode a trajectory message gives for time ``t_s``."""
-    return traj.mode if t_s < traj.mode_end_s else "idle"
+def mode_at(traj: SpeedTrajectory, t_s: float, applied_s: float) -> str:
+    """The drive mode at ``t_s`` of a trajectory applied from ``applied_s`` (delayed if after its start)."""
+    if t_s < applied_s:
+        return "idle"  # not yet in force (the previous mode would do better, but it has ended by then)
+    return traj.mode if t_s < traj.mode_end_s + (applied_s - traj.start_s) else "idle"

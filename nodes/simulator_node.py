@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 import sys
 import time
+from collections import deque
 
 import numpy as np
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
@@ -37,6 +38,9 @@ from rotor_rig.speed import RPM, SpeedProfile
 from rotor_rig.speed_command import CommanderStatus
 
 MAX_CHUNKS_PER_TICK = 5  # catch-up limit, so a slow tick never starves the subscriptions
+LOOKAHEAD = 2  # chunks computed ahead of their publication (the speed node's lead_s must exceed 3 chunks)
+LATE_TOLERANCE = 0.5  # chunk periods a publication may trail its due instant (timer wake-up jitter)
+TICKS_PER_CHUNK = 4  # timer wake-ups per chunk period: publication jitter <= a quarter period
 MAX_STEP_CHUNKS = 100_000  # /rig/step_chunks limit per call (1000 s of simulation at 10-ms chunks)
 START_PARAMS = ("config_file", "overrides", "chunk_s", "stats_period_s", "probes", "probe_noise_m",
                 "probe_runout_m", "probe_runout_phase_deg", "gap_voltage", "noise_seed", "start_paused")
@@ -74,8 +78,7 @@ class SimulatorNode(Node):
         self.create_service(Reset, "/rig/reset", self._on_reset)
 
         self._restart()
-        period = self.chunk_s / self.rtf if self.rtf > 0 else 0.0
-        self.timer = self.create_timer(period, self._tick)
+        self.timer = self.create_timer(_timer_period_ns(self.chunk_s, self.rtf) * 1e-9, self._tick)
         self.create_timer(stats_period_s, self._publish_stats)
 
     # -- configuration ---------------------------------------------------------------------------------------
@@ -150,22 +153,24 @@ class SimulatorNode(Node):
     def _restart(self) -> None:
         """Back to t = 0, waiting for an initial trajectory; publishes /clock 0 so the speed node restarts."""
         self.sim: Simulator | None = None
-        self.chunks = self.late = self.late_traj = 0
-        self._pending: list = []  # trajectories received before the initial one (applied after it, in order)
-        self._mode_msg = None
+        self.chunks = self.computed = self.late = self.late_traj = 0
+        # Computed chunks not yet published: (index, messages, simulation time at the chunk's end).
+        self._ready: deque[tuple[int, list, float]] = deque()
+        self.t_published = 0.0
+        self._mode_msg, self._applied_s = None, 0.0  # the trajectory in force and when it took effect
         self._anchor()
         self.pub[topics.CLOCK.name].publish(convert.clock_msg(0.0))
 
     def _anchor(self) -> None:
-        """Restart the pacing: chunk k from now on is due (k - chunks + 1) chunk periods from now."""
+        """Restart the pacing from now: the next chunk to publish is due one chunk period from now."""
         self._wall0 = time.monotonic()
-        self._chunk0 = self.chunks
-        self._stats_mark = (self._wall0, self.sim.t_s if self.sim else 0.0)
+        self._chunk0 = self._ready[0][0] if self._ready else self.computed
+        self._stats_mark = (self._wall0, self.t_published)
 
     def _set_rtf(self, rtf: float) -> None:
         self.rtf = rtf
         self._anchor()
-        self.timer.timer_period_ns = int(self.chunk_s / rtf * 1e9) if rtf > 0 else 0
+        self.timer.timer_period_ns = _timer_period_ns(self.chunk_s, rtf)
         self.timer.reset()
 
     def _on_trajectory(self, msg) -> None:
@@ -178,7 +183,7 @@ class SimulatorNode(Node):
             except RotorRigError as e:
                 self.get_logger().error(f"initial trajectory rejected: {e}")
                 return
-            self._mode_msg = msg
+            self._mode_msg, self._applied_s = msg, 0.0
             self._anchor()
             self.get_logger().info(f"started on trajectory {msg.sequence} at {msg.speed_rpm[0]:g} rpm")
             return
@@ -194,26 +199,49 @@ class SimulatorNode(Node):
         except (RotorRigError, ValueError) as e:
             self.get_logger().error(f"trajectory {msg.sequence} rejected: {e}")
             return
-        self._mode_msg = msg
+        self._mode_msg, self._applied_s = msg, t_apply
 
     def _tick(self) -> None:
+        """Publish each computed chunk when its time has come, and keep LOOKAHEAD chunks computed ahead.
+
+        A chunk is published at the wall-clock instant its last sample stands for (as a DAQ delivers a
+        block once it is acquired), so the simulator computes ahead and a hiccup shorter than the
+        lookahead costs nothing. It is late when published more than LATE_TOLERANCE chunk periods after
+        that instant. At real_time_factor 0 each tick computes and publishes one chunk.
+        """
         if self.paused or self.sim is None:
             return
-        for _ in range(MAX_CHUNKS_PER_TICK):
-            if self.rtf > 0 and self._due(self.chunks) > time.monotonic():
-                return  # not yet due
-            if not self._step_or_stop():
-                return
-            if self.rtf == 0:
+        if self.rtf == 0:
+            if self._compute_or_stop():
+                self._publish_next(count_late=False)
+            return
+        for _ in range(2 * MAX_CHUNKS_PER_TICK):
+            now = time.monotonic()
+            if self._ready and self._due(self._ready[0][0]) <= now:
+                self._publish_next(count_late=True, now=now)
+            elif len(self._ready) < LOOKAHEAD:
+                if not self._compute_or_stop():
+                    return
+            else:
                 return
 
     def _due(self, k: int) -> float:
-        """Wall time at which chunk k (0-based since the anchor) may start: its sim start time has come."""
-        return self._wall0 + (k - self._chunk0) * self.chunk_s / self.rtf
+        """Wall time at which chunk k is due: when its last sample's time has come."""
+        return self._wall0 + (k - self._chunk0 + 1) * self.chunk_s / self.rtf
 
-    def _step_or_stop(self) -> bool:
+    def _publish_next(self, count_late: bool, now: float = 0.0) -> None:
+        k, messages, self.t_published = self._ready.popleft()
+        for pub, msg in messages:
+            pub.publish(msg)
+        self.chunks += 1
+        if count_late and now - self._due(k) > LATE_TOLERANCE * self.chunk_s / self.rtf:
+            self.late += 1
+
+    def _compute_or_stop(self) -> bool:
         try:
-            self._step()
+            messages = self._compute()
+            self._ready.append((self.computed, messages, self.sim.t_s))
+            self.computed += 1
             return True
         except RotorRigError as e:
             # A diverged or invalid run stops here; the node stays up (paused) so its last outputs and
@@ -222,32 +250,31 @@ class SimulatorNode(Node):
             self.paused = True
             return False
 
-    def _step(self) -> None:
+    def _compute(self) -> list:
+        """Advance one chunk; its messages, in publishing order (/clock last)."""
         sim = self.sim
         chunk = sim.advance(self.chunk_s)
-        k = self.chunks
-        self.chunks += 1
-        if self.rtf > 0 and not self.paused and time.monotonic() > self._due(k + 1):
-            self.late += 1
         if len(chunk.t_s) == 0:
-            return
-        t_end = sim.t_s
-        self.pub[topics.PROBES.name].publish(convert.probe_block_msg(self.setup.block(sim, chunk)))
-        for t_kp in keyphasor_times(chunk):
-            self.pub[topics.KEYPHASOR.name].publish(convert.keyphasor_msg(float(t_kp)))
+            return [(self.pub[topics.CLOCK.name], convert.clock_msg(sim.t_s))]
+        out = [(self.pub[topics.PROBES.name], convert.probe_block_msg(self.setup.block(sim, chunk)))]
+        out += [(self.pub[topics.KEYPHASOR.name], convert.keyphasor_msg(float(t)))
+                for t in keyphasor_times(chunk)]
         t_last = float(chunk.t_s[-1])
         w = chunk.speed_rad_s
         accel = (w[-1] - w[-2]) * chunk.fs_hz if len(w) > 1 else 0.0
-        prof = sim.profile
-        mode = convert.mode_at(self._mode_msg, t_last) if self._mode_msg is not None else "idle"
-        status = CommanderStatus(t_last, float(prof.omega(t_last) / RPM), mode, "", 0)
-        self.pub[topics.SPEED.name].publish(convert.speed_state_msg(t_last, w[-1], accel, chunk.phase_rad[-1],
-                                                                    status))
+        traj = self._mode_msg
+        mode = convert.mode_at(traj, t_last, self._applied_s) if traj is not None else "idle"
+        status = CommanderStatus(t_last, float(sim.profile.omega(t_last) / RPM), mode, "", 0)
+        speed = convert.speed_state_msg(t_last, w[-1], accel, chunk.phase_rad[-1], status)
+        speed.trajectory_sequence = traj.sequence if traj is not None else 0
+        speed.trajectory_applied_s = self._applied_s
+        out.append((self.pub[topics.SPEED.name], speed))
         bxy = [[float(a[-1]) for a in sim.node_xy(chunk, n)] for n in self.cfg.bearing.nodes]
-        self.pub[topics.GROUND_TRUTH.name].publish(convert.ground_truth_msg(
+        out.append((self.pub[topics.GROUND_TRUTH.name], convert.ground_truth_msg(
             t_last, self.cfg.rub.node, sim.contact(chunk), tuple(self.cfg.bearing.nodes),
-            sim.eccentricity_ratios(chunk), np.asarray(bxy)))
-        self.pub[topics.CLOCK.name].publish(convert.clock_msg(t_end))
+            sim.eccentricity_ratios(chunk), np.asarray(bxy))))
+        out.append((self.pub[topics.CLOCK.name], convert.clock_msg(sim.t_s)))
+        return out
 
     # -- services --------------------------------------------------------------------------------------------
     def _on_pause(self, request, response):
@@ -264,7 +291,7 @@ class SimulatorNode(Node):
         self.paused = False
         self._anchor()
         response.success = True
-        response.message = f"resumed at t = {self.sim.t_s:.4f} s" if was else "not paused"
+        response.message = f"resumed at t = {self.t_published:.4f} s" if was else "not paused"
         return response
 
     def _on_step_chunks(self, request, response):
@@ -276,12 +303,13 @@ class SimulatorNode(Node):
         elif not 1 <= n <= MAX_STEP_CHUNKS:
             response.success, response.message = False, f"count = {n}: in 1..{MAX_STEP_CHUNKS}"
         else:
-            for i in range(n):  # paused: _step counts no late chunks
-                if not self._step_or_stop():
+            for i in range(n):  # chunks computed ahead before the pause go first
+                if not self._ready and not self._compute_or_stop():
                     response.success = False
                     response.message = f"stopped after {i} of {n} chunks (see the log)"
                     return response
-            response.success, response.message = True, f"stepped {n} chunks to t = {self.sim.t_s:.4f} s"
+                self._publish_next(count_late=False)
+            response.success, response.message = True, f"stepped {n} chunks to t = {self.t_published:.4f} s"
         return response
 
     def _on_reset(self, request, response):
@@ -299,7 +327,7 @@ class SimulatorNode(Node):
         return response
 
     def _publish_stats(self) -> None:
-        now, t_sim = time.monotonic(), self.sim.t_s if self.sim else 0.0
+        now, t_sim = time.monotonic(), self.t_published
         wall0, sim0 = self._stats_mark
         self._stats_mark = (now, t_sim)
         rtf = (t_sim - sim0) / (now - wall0) if now > wall0 else 0.0
@@ -307,6 +335,10 @@ class SimulatorNode(Node):
                                     t_sim, self.sim.stats.steps if self.sim else 0, self.late_traj,
                                     self.paused or self.sim is None)
         self.pub[topics.STATS.name].publish(msg)
+
+
+def _timer_period_ns(chunk_s: float, rtf: float) -> int:
+    return int(chunk_s / rtf / TICKS_PER_CHUNK * 1e9) if rtf > 0 else 0
 
 
 def _check_rtf(value: object) -> float:

@@ -38,7 +38,7 @@ class SpeedCommandNode(Node):
         self.profile_text = str(self.declare_parameter("profile", "").value)
         self.default_rate = float(self.declare_parameter("default_rate_rpm_per_s", 500.0).value)
         max_rate = float(self.declare_parameter("max_rate_rpm_per_s", 2000.0).value)
-        self.lead_s = float(self.declare_parameter("lead_s", 0.05).value)
+        self.lead_s = float(self.declare_parameter("lead_s", 0.1).value)
         if not (math.isfinite(self.lead_s) and 0 <= self.lead_s <= 10):
             raise ConfigError("lead_s", self.lead_s, "a lead time in [0, 10] s")
         cfg = load_config(config_file or None, list(overrides))

@@ -159,10 +159,16 @@ def test_rig_follows_commands_records_and_matches_the_offline_simulation(ros_env
     for t in (topics.CLOCK, topics.SPEED, topics.GROUND_TRUTH):
         assert len(bag[t.name]) >= n // 2, (t.name, len(bag[t.name]))  # once per chunk (keep last)
     assert len(bag[topics.KEYPHASOR.name]) >= n // 4  # once per revolution: 0.5 per chunk at 3000 rpm
-    stats = [deserialize_message(d, SimStats) for _, d in bag[topics.STATS.name]]
-    assert stats and stats[-1].late_trajectories == 0
     trajectories = [deserialize_message(d, SpeedTrajectory) for _, d in bag[topics.SPEED_TRAJECTORY.name]]
     assert [tr.command_id for tr in trajectories] == [0, 1, 3]
+    # When each took effect (its start_s, or later on a loaded host: then counted as late).
+    applied = {}
+    for _, d in bag[topics.SPEED.name]:
+        s = deserialize_message(d, SpeedState)
+        applied.setdefault(s.trajectory_sequence, s.trajectory_applied_s)
+    late = sum(applied[tr.sequence] > tr.start_s for tr in trajectories)
+    stats = [deserialize_message(d, SimStats) for _, d in bag[topics.STATS.name]]
+    assert stats and stats[-1].late_trajectories == late
     assert len(bag[topics.SPEED_STATUS.name]) >= 4  # the start, two acceptances and the rejection at least
 
     # The library, given the same trajectories, computes the same samples, bit for bit. Like the node it
@@ -179,7 +185,7 @@ def test_rig_follows_commands_records_and_matches_the_offline_simulation(ros_env
     initial = SpeedProfile.from_knots(list(first.t_s), np.asarray(first.speed_rpm) * RPM)
     profile = initial
     for tr in later:
-        profile = profile.spliced(tr.start_s, list(tr.t_s), list(tr.speed_rpm))
+        profile = profile.spliced(applied[tr.sequence], list(tr.t_s), list(tr.speed_rpm))
     cfg = load_config()
     sim = Simulator(reduce_model(build_model(cfg)), initial)
     sim.update_profile(profile)

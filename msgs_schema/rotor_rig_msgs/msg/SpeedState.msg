@@ -12,3 +12,9 @@ float64 phase_rad                 # shaft angle, wrapped to [0, 2*pi) [rad]; 0 a
 # What the drive is doing: "idle" (no command yet), "hold" (constant speed), "ramp" (linear ramp to a
 # target), "profile" (running a segment profile), "estop" (emergency stop: decelerating to 0).
 string mode
+
+# The SpeedTrajectory in force (its sequence) and the simulation time from which the simulator applies it:
+# its start_s, or later when it arrived after the integrator had passed start_s (it then runs delayed by the
+# difference). With the recorded trajectories these reproduce the simulated speed exactly.
+uint32 trajectory_sequence
+float64 trajectory_applied_s      # [s]
