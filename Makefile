@@ -29,7 +29,8 @@ $(VENV)/.installed: $(VENV)/.pip-installed $(MSGS_SOURCES)
 	touch $@
 
 run: $(VENV)/.installed
-	$(VENV)/bin/rotor-rig run-default
+	mkdir -p "$(ROS_LOG_DIR)"
+	$(VENV)/bin/rotor-rig run
 
 test: $(VENV)/.installed
 	mkdir -p "$(ROS_LOG_DIR)"

@@ -38,11 +38,12 @@ from rotor_rig.speed import RPM, SpeedProfile
 from rotor_rig.speed_command import CommanderStatus
 
 MAX_CHUNKS_PER_TICK = 5  # catch-up limit, so a slow tick never starves the subscriptions
-LOOKAHEAD = 2  # chunks computed ahead of their publication (the speed node's lead_s must exceed 3 chunks)
 LATE_TOLERANCE = 0.5  # chunk periods a publication may trail its due instant (timer wake-up jitter)
 TICKS_PER_CHUNK = 4  # timer wake-ups per chunk period: publication jitter <= a quarter period
 MAX_STEP_CHUNKS = 100_000  # /rig/step_chunks limit per call (1000 s of simulation at 10-ms chunks)
-START_PARAMS = ("config_file", "overrides", "chunk_s", "stats_period_s", "probes", "probe_noise_m",
+START_PARAMS = ("config_file", "overrides", "chunk_s", "lookahead_chunks", "stats_period_s", "probes",
+                "await_subscribers", "stop_at_s",
+                "probe_noise_m",
                 "probe_runout_m", "probe_runout_phase_deg", "gap_voltage", "noise_seed", "start_paused")
 
 
@@ -56,6 +57,12 @@ class SimulatorNode(Node):
         self.chunk_s = float(self.declare_parameter("chunk_s", 0.01).value)
         if not (math.isfinite(self.chunk_s) and 1e-4 <= self.chunk_s <= 1.0):
             raise ConfigError("chunk_s", self.chunk_s, "a chunk length in [1e-4, 1] s")
+        # Chunks computed ahead of their publication: absorbs solver slow-downs (a rub onset can take several
+        # chunk periods to integrate) and pauses of the process. The speed node's lead_s must exceed
+        # (lookahead_chunks + 1) chunks, or commands are applied late.
+        self.lookahead = int(self.declare_parameter("lookahead_chunks", 10).value)
+        if not 1 <= self.lookahead <= 1000:
+            raise ConfigError("lookahead_chunks", self.lookahead, "an integer in [1, 1000]")
         stats_period_s = float(self.declare_parameter("stats_period_s", 1.0).value)
         if not (math.isfinite(stats_period_s) and stats_period_s > 0):
             raise ConfigError("stats_period_s", stats_period_s, "a period > 0 s")
@@ -64,6 +71,16 @@ class SimulatorNode(Node):
         self.setup = self._probe_setup(self.cfg)
         self.reduced = reduce_model(build_model(self.cfg))
         self.paused = bool(self.declare_parameter("start_paused", False).value)
+        # Pause by itself once this much simulation time is published (0: run on): a scripted run ends exactly
+        # at its profile's end, whatever the pace.
+        self.stop_at_s = float(self.declare_parameter("stop_at_s", 0.0).value)
+        if not (math.isfinite(self.stop_at_s) and self.stop_at_s >= 0):
+            raise ConfigError("stop_at_s", self.stop_at_s, "a simulation time >= 0 s (0: no stop)")
+        # Nodes that must get everything from the first sample (a recorder, the diagnostics): nothing goes out
+        # before our writers have matched their readers. The graph showing their subscriptions is not
+        # enough: a writer matches a discovered reader a little later.
+        awaited = self.declare_parameter("await_subscribers", Parameter.Type.STRING_ARRAY).value
+        self.awaited = list(awaited or [])
         # After every declaration: the callback also vets declarations, and would refuse the start-only ones.
         self.add_on_set_parameters_callback(self._on_set_parameters)
 
@@ -154,6 +171,7 @@ class SimulatorNode(Node):
         """Back to t = 0, waiting for an initial trajectory; publishes /clock 0 so the speed node restarts."""
         self.sim: Simulator | None = None
         self.chunks = self.computed = self.late = self.late_traj = 0
+        self.error = ""  # why the run stopped, reported in SimStats
         # Computed chunks not yet published: (index, messages, simulation time at the chunk's end).
         self._ready: deque[tuple[int, list, float]] = deque()
         self.t_published = 0.0
@@ -184,6 +202,7 @@ class SimulatorNode(Node):
                 self.get_logger().error(f"initial trajectory rejected: {e}")
                 return
             self._mode_msg, self._applied_s = msg, 0.0
+            self._fill()
             self._anchor()
             self.get_logger().info(f"started on trajectory {msg.sequence} at {msg.speed_rpm[0]:g} rpm")
             return
@@ -202,7 +221,7 @@ class SimulatorNode(Node):
         self._mode_msg, self._applied_s = msg, t_apply
 
     def _tick(self) -> None:
-        """Publish each computed chunk when its time has come, and keep LOOKAHEAD chunks computed ahead.
+        """Publish each computed chunk when its time has come, and keep ``lookahead`` chunks computed ahead.
 
         A chunk is published at the wall-clock instant its last sample stands for (as a DAQ delivers a
         block once it is acquired), so the simulator computes ahead and a hiccup shorter than the
@@ -211,19 +230,44 @@ class SimulatorNode(Node):
         """
         if self.paused or self.sim is None:
             return
+        if self.awaited:
+            if not self._subscribers_matched():
+                return
+            self.get_logger().info(f"matched {', '.join(self.awaited)} on every topic: running")
+            self.awaited = []
+            self._anchor()
         if self.rtf == 0:
-            if self._compute_or_stop():
+            if self._ready or self._compute_or_stop():
                 self._publish_next(count_late=False)
             return
         for _ in range(2 * MAX_CHUNKS_PER_TICK):
             now = time.monotonic()
             if self._ready and self._due(self._ready[0][0]) <= now:
                 self._publish_next(count_late=True, now=now)
-            elif len(self._ready) < LOOKAHEAD:
+            elif len(self._ready) < self.lookahead and not self._at_stop():
                 if not self._compute_or_stop():
                     return
             else:
+                if not self._ready:
+                    self._compute_or_stop()  # at stop_at_s with everything published: pause
                 return
+
+    def _subscribers_matched(self) -> bool:
+        """Every awaited node subscribes to some of our topics, and our writers have matched every
+        subscription the graph shows (a node announces its endpoints together, in one discovery burst)."""
+        seen: set[str] = set()
+        for name, pub in self.pub.items():
+            infos = self.get_subscriptions_info_by_topic(name)
+            seen |= {i.node_name for i in infos}
+            if pub.get_subscription_count() < len(infos):
+                return False
+        return set(self.awaited) <= seen
+
+    def _fill(self) -> None:
+        """Compute the lookahead before the pacing starts, so the first chunks (the JIT-compiled solver's
+        first calls among them) are not late."""
+        while len(self._ready) < self.lookahead and not self.error and self._compute_or_stop():
+            pass
 
     def _due(self, k: int) -> float:
         """Wall time at which chunk k is due: when its last sample's time has come."""
@@ -237,7 +281,16 @@ class SimulatorNode(Node):
         if count_late and now - self._due(k) > LATE_TOLERANCE * self.chunk_s / self.rtf:
             self.late += 1
 
+    def _at_stop(self) -> bool:
+        """Whether the next chunk would pass stop_at_s (a chunk ending within 1 ns of it is the last)."""
+        return self.stop_at_s > 0 and self.sim.t_s >= self.stop_at_s - 1e-9
+
     def _compute_or_stop(self) -> bool:
+        if self._at_stop():
+            if not self._ready and not self.paused:
+                self.paused = True
+                self.get_logger().info(f"reached stop_at_s = {self.stop_at_s:g} s: paused")
+            return False
         try:
             messages = self._compute()
             self._ready.append((self.computed, messages, self.sim.t_s))
@@ -246,7 +299,8 @@ class SimulatorNode(Node):
         except RotorRigError as e:
             # A diverged or invalid run stops here; the node stays up (paused) so its last outputs and
             # services remain available, and the supervisor sees the error in the log.
-            self.get_logger().error(f"simulation stopped at t = {self.sim.t_s:.4f} s: {e}")
+            self.error = f"simulation stopped at t = {self.sim.t_s:.4f} s: {e}"
+            self.get_logger().error(self.error)
             self.paused = True
             return False
 
@@ -283,12 +337,16 @@ class SimulatorNode(Node):
         return response
 
     def _on_resume(self, request, response):
+        if self.error:
+            response.success, response.message = False, f"{self.error}; call /rig/reset"
+            return response
         if self.sim is None:
             self.paused = False
             response.success, response.message = True, "resumed; waiting for the initial speed trajectory"
             return response
         was = self.paused
         self.paused = False
+        self._fill()
         self._anchor()
         response.success = True
         response.message = f"resumed at t = {self.t_published:.4f} s" if was else "not paused"
@@ -333,7 +391,7 @@ class SimulatorNode(Node):
         rtf = (t_sim - sim0) / (now - wall0) if now > wall0 else 0.0
         msg = convert.sim_stats_msg(self.get_clock().now().to_msg(), rtf, self.rtf, self.chunks, self.late,
                                     t_sim, self.sim.stats.steps if self.sim else 0, self.late_traj,
-                                    self.paused or self.sim is None)
+                                    self.paused or self.sim is None or bool(self.awaited), self.error)
         self.pub[topics.STATS.name].publish(msg)
 
 

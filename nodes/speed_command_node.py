@@ -38,7 +38,7 @@ class SpeedCommandNode(Node):
         self.profile_text = str(self.declare_parameter("profile", "").value)
         self.default_rate = float(self.declare_parameter("default_rate_rpm_per_s", 500.0).value)
         max_rate = float(self.declare_parameter("max_rate_rpm_per_s", 2000.0).value)
-        self.lead_s = float(self.declare_parameter("lead_s", 0.1).value)
+        self.lead_s = float(self.declare_parameter("lead_s", 0.25).value)
         if not (math.isfinite(self.lead_s) and 0 <= self.lead_s <= 10):
             raise ConfigError("lead_s", self.lead_s, "a lead time in [0, 10] s")
         cfg = load_config(config_file or None, list(overrides))
@@ -96,7 +96,7 @@ class SpeedCommandNode(Node):
                                f"{'accepted' if result.accepted else 'rejected: ' + result.reason}")
         if result.accepted:
             self._publish_trajectory(t_apply, msg.command, int(msg.id))
-        self._status(result)
+        self._status(result, int(msg.id))
 
     def _publish_trajectory(self, t_apply: float, command: str, command_id: int) -> None:
         self.sequence += 1
@@ -105,9 +105,9 @@ class SpeedCommandNode(Node):
         self.pub_traj.publish(convert.speed_trajectory_msg(
             self.t_clock, self.sequence, command_id, command, mode, mode_end_s, knots_t, knots_rpm))
 
-    def _status(self, result: CommandResult) -> None:
+    def _status(self, result: CommandResult, answer_to: int = 0) -> None:
         self._active = (result.active.command_id, result.active.mode)
-        self.pub_status.publish(convert.speed_status_msg(self.get_clock().now().to_msg(), result))
+        self.pub_status.publish(convert.speed_status_msg(self.get_clock().now().to_msg(), result, answer_to))
 
 
 def main(args: list[str] | None = None) -> int:

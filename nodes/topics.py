@@ -8,8 +8,10 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from rotor_rig_msgs.msg import (
+    ConditionEvent,
     GroundTruth,
     ProbeBlock,
+    RevolutionFeatures,
     SimStats,
     SpeedCommand,
     SpeedState,
@@ -41,19 +43,26 @@ class Topic:
                           durability="transient_local" if transient else "volatile")
 
 
-CLOCK = Topic("/clock", Clock, "rosgraph_msgs/msg/Clock", _qos(1))
-PROBES = Topic("/rig/probes", ProbeBlock, "rotor_rig_msgs/msg/ProbeBlock", _qos(100))
-KEYPHASOR = Topic("/rig/keyphasor", TimeReference, "sensor_msgs/msg/TimeReference", _qos(100))
-SPEED = Topic("/rig/speed", SpeedState, "rotor_rig_msgs/msg/SpeedState", _qos(10))
+# The streams a recorder and the diagnostics must not lose: 10 s at real time, 2 s at 5x. A reliable keep-last
+# writer drops the oldest sample a reader has not acknowledged, so the depth is how long a reader may lag.
+DEEP = 1000
+
+CLOCK = Topic("/clock", Clock, "rosgraph_msgs/msg/Clock", _qos(DEEP))
+PROBES = Topic("/rig/probes", ProbeBlock, "rotor_rig_msgs/msg/ProbeBlock", _qos(DEEP))
+KEYPHASOR = Topic("/rig/keyphasor", TimeReference, "sensor_msgs/msg/TimeReference", _qos(DEEP))
+SPEED = Topic("/rig/speed", SpeedState, "rotor_rig_msgs/msg/SpeedState", _qos(DEEP))
 SPEED_COMMAND = Topic("/rig/speed_command", SpeedCommand, "rotor_rig_msgs/msg/SpeedCommand", _qos(10))
 SPEED_STATUS = Topic("/rig/speed_status", SpeedStatus, "rotor_rig_msgs/msg/SpeedStatus", _qos(1, True))
 SPEED_TRAJECTORY = Topic("/rig/speed_trajectory", SpeedTrajectory, "rotor_rig_msgs/msg/SpeedTrajectory",
                          _qos(1, True))
-GROUND_TRUTH = Topic("/rig/ground_truth", GroundTruth, "rotor_rig_msgs/msg/GroundTruth", _qos(10))
+GROUND_TRUTH = Topic("/rig/ground_truth", GroundTruth, "rotor_rig_msgs/msg/GroundTruth", _qos(DEEP))
 STATS = Topic("/rig/stats", SimStats, "rotor_rig_msgs/msg/SimStats", _qos(10))
 
 DIAGNOSTICS = Topic("/diagnostics", DiagnosticArray, "diagnostic_msgs/msg/DiagnosticArray", _qos(10))
+FEATURES = Topic("/rig/diagnostics/features", RevolutionFeatures, "rotor_rig_msgs/msg/RevolutionFeatures",
+                 _qos(100))
+EVENTS = Topic("/rig/diagnostics/events", ConditionEvent, "rotor_rig_msgs/msg/ConditionEvent", _qos(100))
 
-#: What the recorder stores by default: every rig topic, commands included (/diagnostics once it runs).
+#: What the recorder stores by default: every rig topic, commands and the diagnostics' outputs included.
 RECORDED = (CLOCK, PROBES, KEYPHASOR, SPEED, SPEED_COMMAND, SPEED_TRAJECTORY, SPEED_STATUS, GROUND_TRUTH,
-            STATS)
+            STATS, DIAGNOSTICS, FEATURES, EVENTS)

@@ -398,6 +398,18 @@ def build_parser() -> argparse.ArgumentParser:
 
     cli_sweep.add_parser(sub, common)
 
+    from . import cli_rig
+
+    cli_rig.add_parser(sub, common)
+
+    from . import cli_diagnose
+
+    cli_diagnose.add_parser(sub, common)
+
+    from . import cli_score
+
+    cli_score.add_parser(sub, common)
+
     from . import cli_reproduce
 
     cli_reproduce.add_parser(sub, common)

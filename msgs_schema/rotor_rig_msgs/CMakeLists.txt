@@ -8,8 +8,10 @@ find_package(std_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/BearingState.msg"
+  "msg/ConditionEvent.msg"
   "msg/GroundTruth.msg"
   "msg/ProbeBlock.msg"
+  "msg/RevolutionFeatures.msg"
   "msg/RubContact.msg"
   "msg/SimStats.msg"
   "msg/SpeedCommand.msg"

@@ -347,7 +347,9 @@ class Monitor:
     def _clear_fault(self, where: str, t_s: float) -> None:
         key = ("sensor_fault", where)
         if key in self._open:
-            self._record(None, replace(self._events[self._open[key]], clear_s=t_s), key)
+            event = self._events[self._open[key]]
+            # A fault dated at a missing pulse's due time can be cleared by a revolution that opened earlier.
+            self._record(None, replace(event, clear_s=max(t_s, event.onset_s)), key)
 
     def _speed_at(self, t_s: float) -> float | None:
         i = bisect.bisect_right(self._speed_t, t_s)
@@ -538,8 +540,10 @@ class Monitor:
         p.frac_amp = max((f.line.amplitude for f in fr), default=0.0)
         # Reverse whirl counts where it exceeds the forward content at the same order: an elliptical
         # (anisotropic) forward whirl has a smaller reverse image, a friction-driven backward whirl does not.
+        # A fractional line is the "fractional" signature already: not counted a second time as reverse.
+        frac = [f.line for f in fractional_lines(p.lines, tol=mc.fraction_tol)]
         p.reverse_amp = sum(max(0.0, ln.amplitude - _amp_at(orders, amp, ln.order))
-                            for ln in p.lines if ln.direction == "reverse")
+                            for ln in p.lines if ln.direction == "reverse" and not any(ln is f for f in frac))
         p.line_power = sum(ln.amplitude ** 2 for ln in p.lines if ln.order < 2.0)
         t0 = t_open  # a window reports at the start of its last revolution
         top = fr[0] if fr else None

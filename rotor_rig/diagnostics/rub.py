@@ -60,7 +60,7 @@ class RubSettings:
     reverse: float = 0.1
     truncation: float = 0.1
     change_1x: float = 0.3
-    clear_score: float = 0.7
+    clear_score: float = 0.9
     n_on: int = 3
     n_off: int = 10
     baseline_revs: int = 16

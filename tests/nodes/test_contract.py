@@ -21,7 +21,7 @@ from nodes import topics  # noqa: E402
 from tests.nodes._graph import REPO, spin_until, start, stop  # noqa: E402
 
 CONTRACT = REPO / "msgs_schema" / "README.md"
-RIG_NODES = ("rig_simulator", "rig_speed_command", "rig_recorder")
+RIG_NODES = ("rig_simulator", "rig_speed_command", "rig_recorder", "rig_diagnostics")
 ROS_INTERNAL = {"/rosout", "/parameter_events"}
 
 
@@ -71,7 +71,8 @@ def contract_services() -> dict[str, str]:
 def test_the_contract_table_parses_and_agrees_with_the_nodes_topic_table() -> None:
     rows = {r.topic: r for r in contract_rows()}
     assert len(rows) >= 10
-    ours = {t.name: t for t in (*topics.RECORDED, topics.DIAGNOSTICS)}
+    ours = {t.name: t for t in topics.RECORDED}
+    assert {t.name for t in (topics.DIAGNOSTICS, topics.FEATURES, topics.EVENTS)} <= set(ours)
     assert set(rows) == set(ours)
     for name, t in ours.items():
         r = rows[name]
@@ -97,6 +98,7 @@ def test_running_graph_matches_the_contract(ros_env, tmp_path) -> None:
         start("nodes.simulator_node", ros_env, "real_time_factor:=1.0", log=tmp_path / "simulator.log"),
         start("nodes.speed_command_node", ros_env, log=tmp_path / "speed.log"),
         start("nodes.recorder_node", ros_env, f"bag_dir:={tmp_path / 'bag'}", log=tmp_path / "recorder.log"),
+        start("nodes.diagnostics_node", ros_env, log=tmp_path / "diagnostics.log"),
     ]
     rows = contract_rows()
     running = [r for r in rows if r.publisher in RIG_NODES or r.subscriber in RIG_NODES]
@@ -144,4 +146,5 @@ def test_running_graph_matches_the_contract(ros_env, tmp_path) -> None:
         node.destroy_node()
         rclpy.try_shutdown()
         codes = [stop(p) for p in procs]
-    assert codes == [0, 0, 0], [(tmp_path / f).read_text()[-1500:] for f in ("simulator.log", "speed.log")]
+    assert codes == [0, 0, 0, 0], [(tmp_path / f).read_text()[-1500:]
+                                   for f in ("simulator.log", "speed.log", "diagnostics.log")]

@@ -25,8 +25,10 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.serialization import deserialize_message, serialize_message
 from rotor_rig_msgs.msg import (
     BearingState,
+    ConditionEvent,
     GroundTruth,
     ProbeBlock,
+    RevolutionFeatures,
     RubContact,
     SimStats,
     SpeedCommand,
@@ -84,7 +86,8 @@ SAMPLES = {
     "SpeedCommand": lambda: SpeedCommand(command="profile", target_rpm=6000.0, from_rpm=1000.0, to_rpm=6000.0,
                                          rate_rpm_per_s=500.0, duration_s=2.5,
                                          profile="hold:2500:20,ramp:6000:1000", id=42),
-    "SpeedStatus": lambda: SpeedStatus(header=_header(), active_id=41, active_command="goto", accepted=False,
+    "SpeedStatus": lambda: SpeedStatus(header=_header(), command_id=43, active_id=41, active_command="goto",
+                                       accepted=False,
                                        reason="target_rpm=-5: must be in [0, 12000]", setpoint_rpm=2500.0),
     "RubContact": lambda: RubContact(node=9, in_contact=True, normal_force_n=120.5, penetration_m=3e-6,
                                      friction_torque_nm=0.42),
@@ -102,6 +105,16 @@ SAMPLES = {
     "SpeedTrajectory": lambda: SpeedTrajectory(header=_header(), sequence=3, command_id=42, command="runup",
                                                mode="ramp", mode_end_s=12.5, start_s=2.0,
                                                t_s=[2.0, 5.0, 12.5], speed_rpm=[1000.0, 1000.0, 4750.0]),
+    "RevolutionFeatures": lambda: RevolutionFeatures(
+        header=_header(), revolution=2**33, t_start_s=1.25, t_end_s=1.2692, speed_rpm=3100.0,
+        probe_names=["disk2_x", "disk2_y"], amp_1x_m=[4e-4, 3.9e-4], phase_1x_deg=[10.0, 100.0],
+        amp_2x_m=[1e-6, 2e-6], phase_2x_deg=[0.5, 359.5], pp_m=[8.1e-4, 7.9e-4], dc_m=[-1e-5, 2e-5],
+        plane_names=["disk2"], centerline_x_m=[1e-6], centerline_y_m=[-2.5e-5], max_radius_m=[4.6e-4],
+        rub_score=[1.7], line_plane=["disk2", "disk2"], line_order=[0.47, 1.0],
+        line_amplitude_m=[3e-6, 1e-6], line_direction=["forward", "reverse"]),
+    "ConditionEvent": lambda: ConditionEvent(header=_header(), condition="rub", probe="disk2", onset_s=0.705,
+                                             clear_s=float("inf"), order=0.5, revolution=35, value=1.4,
+                                             detail="rub signatures: radius 1.20", active=True),
 }
 
 SERVICES = {

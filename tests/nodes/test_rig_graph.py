@@ -71,7 +71,8 @@ def test_rig_follows_commands_records_and_matches_the_offline_simulation(ros_env
         start("nodes.recorder_node", ros_env, f"bag_dir:={bag_dir}", "use_sim_time:=true",
               log=tmp_path / "recorder.log"),
         start("nodes.simulator_node", ros_env, "real_time_factor:=1.0", "stats_period_s:=0.2",
-              "start_paused:=true", log=tmp_path / "simulator.log"),
+              "start_paused:=true", "await_subscribers:=['rig_recorder']",
+              log=tmp_path / "simulator.log"),
         start("nodes.speed_command_node", ros_env, "start_rpm:=3000.0", log=tmp_path / "speed.log"),
     ]
     rclpy.init()
@@ -108,6 +109,10 @@ def test_rig_follows_commands_records_and_matches_the_offline_simulation(ros_env
         assert contiguous([m.first_sample_index for m in blocks])
 
         # A run-up ramps the speed as asked: 1000 rpm/s from 3000 to 3600 rpm, then holds there.
+        # The recorder has matched the speed node (its latched initial trajectory is in the bag): a command's
+        # trajectory replaces that one in the node's depth-1 history, so it must not overtake discovery.
+        spin_until(node, lambda: _bag_count(bag_dir, topics.SPEED_TRAJECTORY.name) >= 1, 30.0,
+                   "the initial trajectory in the bag", procs)
         # Matched by the speed node itself, not only by the recorder, which records the commands too.
         spin_until(node, lambda: has_subscriber(node, topics.SPEED_COMMAND.name, "rig_speed_command"), 10.0,
                    "the speed node's subscription", procs)
@@ -150,7 +155,9 @@ def test_rig_follows_commands_records_and_matches_the_offline_simulation(ros_env
     assert codes == [0, 0, 0], logs
 
     bag = _read_bag(bag_dir)
-    assert {t.name for t in topics.RECORDED} <= set(bag), sorted(bag)
+    # Everything the running nodes publish (no diagnostics node here).
+    published = {t.name for t in topics.RECORDED if "diagnostics" not in t.name}
+    assert published <= set(bag), sorted(bag)
     recorded = [deserialize_message(d, ProbeBlock) for _, d in bag[topics.PROBES.name]]
     assert len(recorded) == len(blocks) >= 150
     assert recorded[0].first_sample_index == 0

@@ -11,3 +11,4 @@ float64 sim_time_s               # simulation time [s]
 uint64 solver_steps              # integrator steps taken
 uint64 late_trajectories         # trajectories received after their start_s, applied from the integrator's time
 bool paused                      # true while paused (service /rig/pause) or waiting for the initial trajectory
+string error                     # why the simulation stopped (a divergence, say); "" while it runs

@@ -1,0 +1,189 @@
+"""Reading a recorded rig bag back (`read_rig_bag`) and diagnosing it offline (`diagnose_recording`).
+
+The bag is the recorder's rosbag2 MCAP directory; messages are read with the ``mcap`` package and decoded with
+rclpy's CDR deserializer (``rotor_rig_msgs`` must be installed). `diagnose_recording` feeds a
+`rotor_rig.diagnostics.Monitor` the probe blocks, keyphasor instants and speed readings in the order the
+simulator published them (by time: a chunk's block at its first sample, its keyphasor pulses, its speed at
+its last sample), as the live diagnostics node receives them, so offline and live give the same events.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from rotor_rig.diagnostics import Event, Features, Monitor, MonitorConfig
+from rotor_rig.errors import RotorRigError
+from rotor_rig.probes import ProbeBlock
+
+__all__ = ["LIVE_KEYPHASOR_LATENCY_S", "RigRecording", "diagnose_recording", "monitor_config", "read_rig_bag"]
+
+#: How late (s of data) a keyphasor pulse may come after the samples before the monitor declares it lost.
+#: The live node's executor takes one message per subscription in turn, so when it falls behind at a speed
+#: where pulses outnumber blocks (above 6000 rpm at 10-ms blocks), the pulses lag the blocks by a growing
+#: amount; the library's 0.1 s would then raise lost-keyphasor faults that the data do not have. The onset
+#: of a real loss does not depend on this (it is 1.5 expected revolutions after the last pulse), only when
+#: it is declared. Live and offline use the same value, so they agree.
+LIVE_KEYPHASOR_LATENCY_S = 1.0
+
+
+def monitor_config(cfg: Any = None) -> MonitorConfig:
+    """The monitor's settings of the live node and of `diagnose_recording`: ``MonitorConfig.from_rig(cfg)``
+    with `LIVE_KEYPHASOR_LATENCY_S`."""
+    return MonitorConfig.from_rig(cfg, keyphasor_latency_s=LIVE_KEYPHASOR_LATENCY_S)
+
+
+@dataclass
+class RigRecording:
+    """What a rig bag holds, as arrays and library objects.
+
+    Attributes
+    ----------
+    bag_dir : Path
+    blocks : list of rotor_rig.probes.ProbeBlock
+        Every /rig/probes block, in ``first_sample_index`` order.
+    keyphasor_s : numpy.ndarray
+        The /rig/keyphasor instants (s), increasing.
+    speed_t_s, speed_rpm : numpy.ndarray
+        /rig/speed: stamp (s) and speed (rpm), in time order.
+    truth_t_s : numpy.ndarray
+        /rig/ground_truth stamps (s, the chunks' ends), in time order; per chunk, over the rub nodes:
+    truth_in_contact : numpy.ndarray of bool
+        Any contact in the chunk.
+    truth_normal_force_n, truth_penetration_m : numpy.ndarray
+        The chunk's largest normal force (N) and penetration (m).
+    events : list of rotor_rig.diagnostics.Event
+        The ConditionEvents the live diagnostics node published, each in its last state (cleared ones with
+        ``clear_s``), ordered as `Monitor.events`; empty when the node did not run.
+    event_messages : list of (Event, bool)
+        Every ConditionEvent message in recorded order, with its ``active`` flag.
+    topic_counts : dict of str to int
+        Messages per topic in the bag.
+    """
+
+    bag_dir: Path
+    blocks: list[ProbeBlock] = field(default_factory=list)
+    keyphasor_s: np.ndarray = field(default_factory=lambda: np.empty(0))
+    speed_t_s: np.ndarray = field(default_factory=lambda: np.empty(0))
+    speed_rpm: np.ndarray = field(default_factory=lambda: np.empty(0))
+    truth_t_s: np.ndarray = field(default_factory=lambda: np.empty(0))
+    truth_in_contact: np.ndarray = field(default_factory=lambda: np.empty(0, dtype=bool))
+    truth_normal_force_n: np.ndarray = field(default_factory=lambda: np.empty(0))
+    truth_penetration_m: np.ndarray = field(default_factory=lambda: np.empty(0))
+    events: list[Event] = field(default_factory=list)
+    event_messages: list[tuple[Event, bool]] = field(default_factory=list)
+    topic_counts: dict[str, int] = field(default_factory=dict)
+
+    @property
+    def duration_s(self) -> float:
+        """Time covered by the probe blocks (s)."""
+        if not self.blocks:
+            return 0.0
+        a, b = self.blocks[0], self.blocks[-1]
+        return (b.first_sample_index + b.n_samples - a.first_sample_index) / a.fs_hz
+
+
+def read_rig_bag(bag_dir: str | Path) -> RigRecording:
+    """Read a rig bag directory (the recorder's ``*.mcap``) into a `RigRecording`.
+
+    Raises
+    ------
+    RotorRigError
+        No such directory, no MCAP file in it, or a file that does not read as MCAP (one line, with the
+        file).
+    """
+    from mcap.reader import make_reader
+    from rclpy.serialization import deserialize_message
+
+    from nodes import convert, topics
+
+    bag_dir = Path(bag_dir)
+    if not bag_dir.is_dir():
+        raise RotorRigError(f"no bag directory {bag_dir}")
+    files = sorted(bag_dir.glob("*.mcap"))
+    if not files:
+        raise RotorRigError(f"no MCAP file in {bag_dir}")
+    rec = RigRecording(bag_dir)
+    kp: list[float] = []
+    speed: list[tuple[float, float]] = []
+    truth: list[tuple[float, bool, float, float]] = []
+    decoders: dict[str, Callable[[bytes], Any]] = {
+        t.name: (lambda data, t=t: deserialize_message(data, t.msgtype))
+        for t in (topics.PROBES, topics.KEYPHASOR, topics.SPEED, topics.GROUND_TRUTH, topics.EVENTS)}
+    for path in files:
+        try:
+            with path.open("rb") as f:
+                for _schema, channel, message in make_reader(f).iter_messages(log_time_order=True):
+                    topic = channel.topic
+                    rec.topic_counts[topic] = rec.topic_counts.get(topic, 0) + 1
+                    decode = decoders.get(topic)
+                    if decode is None:
+                        continue
+                    msg = decode(message.data)
+                    if topic == topics.PROBES.name:
+                        rec.blocks.append(convert.probe_block_from_msg(msg))
+                    elif topic == topics.KEYPHASOR.name:
+                        kp.append(convert.keyphasor_from_msg(msg))
+                    elif topic == topics.SPEED.name:
+                        speed.append((convert.stamp_s(msg.header.stamp), float(msg.speed_rpm)))
+                    elif topic == topics.GROUND_TRUTH.name:
+                        truth.append((convert.stamp_s(msg.header.stamp), any(r.in_contact for r in msg.rub),
+                                      max((r.normal_force_n for r in msg.rub), default=0.0),
+                                      max((r.penetration_m for r in msg.rub), default=0.0)))
+                    else:
+                        rec.event_messages.append((convert.event_from_msg(msg), bool(msg.active)))
+        except Exception as e:  # a truncated or corrupt file: McapError, struct.error, EOFError, ...
+            why = " ".join(str(e).split()) or type(e).__name__
+            raise RotorRigError(f"cannot read {path}: {why}") from None
+    rec.blocks.sort(key=lambda b: b.first_sample_index)
+    rec.keyphasor_s = np.array(sorted(kp))
+    speed.sort()
+    rec.speed_t_s = np.array([t for t, _ in speed])
+    rec.speed_rpm = np.array([v for _, v in speed])
+    truth.sort()
+    rec.truth_t_s = np.array([t[0] for t in truth])
+    rec.truth_in_contact = np.array([t[1] for t in truth], dtype=bool)
+    rec.truth_normal_force_n = np.array([t[2] for t in truth])
+    rec.truth_penetration_m = np.array([t[3] for t in truth])
+    last: dict[tuple, Event] = {}
+    for e, _active in rec.event_messages:
+        last[(e.condition, e.probe, e.onset_s, e.revolution)] = e
+    rec.events = sorted(last.values(), key=lambda e: (e.onset_s, e.condition, e.probe, e.revolution))
+    return rec
+
+
+def feed_order(rec: RigRecording) -> list[tuple[str, Any]]:
+    """The monitor's inputs in publication order: ("block", ProbeBlock), ("keyphasor", t_s) and
+    ("speed", (t_s, rpm)), sorted by time in integer ns (a block at its first sample), ties in that order."""
+    from nodes.convert import s_to_ns
+
+    items: list[tuple[int, int, int, str, Any]] = []
+    for i, b in enumerate(rec.blocks):
+        items.append((b.t0_ns, 0, i, "block", b))
+    for i, t in enumerate(rec.keyphasor_s):
+        items.append((s_to_ns(float(t)), 1, i, "keyphasor", float(t)))
+    for i, (t, v) in enumerate(zip(rec.speed_t_s, rec.speed_rpm, strict=True)):
+        items.append((s_to_ns(float(t)), 2, i, "speed", (float(t), float(v))))
+    items.sort(key=lambda x: x[:3])
+    return [(kind, payload) for *_, kind, payload in items]
+
+
+def diagnose_recording(rec: RigRecording, cfg: Any = None,
+                       on_features: Callable[[list[Features]], None] | None = None) -> Monitor:
+    """Run a `Monitor` (`monitor_config` of ``cfg``; default: the shipped preset) over a recording, in the
+    live node's order (`feed_order`); ``on_features`` gets each batch of features as produced."""
+    m = Monitor(monitor_config(cfg))
+    for kind, payload in feed_order(rec):
+        if kind == "block":
+            out = m.feed_block(payload)
+        elif kind == "keyphasor":
+            out = m.feed_keyphasor(payload)
+        else:
+            out = m.feed_speed(*payload)
+        if on_features is not None and out:
+            on_features(out)
+    return m

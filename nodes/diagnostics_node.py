@@ -1,0 +1,148 @@
+"""DiagnosticsNode: the rig's condition monitor, `rotor_rig.diagnostics.Monitor` over the measured topics.
+
+It subscribes to /rig/probes, /rig/keyphasor and /rig/speed (never /rig/ground_truth), feeds every message
+to one `Monitor` as it arrives (settings: `nodes.bag_io.monitor_config`), and publishes
+
+- ``/rig/diagnostics/features``: one `RevolutionFeatures` per analysed revolution;
+- ``/rig/diagnostics/events``: a `ConditionEvent` at each onset (``active`` true) and clear;
+- ``/diagnostics``: a DiagnosticArray of `Monitor.status` (one status per plane and condition), every
+  ``diagnostics_period_s`` of the data's time (simulation time, so a paused rig publishes none), and at
+  once when an event opens or closes.
+
+Every time in its outputs is the data's clock (the monitor's), so a recorded run diagnosed offline
+(`nodes.bag_io.diagnose_recording`, ``rotor-rig diagnose``) gives the same features and events.
+Parameters: ``config_file`` and ``overrides`` (``section.key=value``, as ``--set``): the rig configuration
+the monitor's levels and stator gap come from; ``diagnostics_period_s`` (1.0). After a simulator reset
+(a probe block at sample 0 again) the monitor starts over.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import QoSProfile
+
+from nodes import convert, topics
+from nodes.bag_io import monitor_config
+from nodes.spin import run_node
+from rotor_rig.config import load_config
+from rotor_rig.diagnostics import Event, Features, Monitor
+from rotor_rig.errors import ConfigError
+
+SUBSCRIBER_DEPTH = 1000  # deep reader queues: a busy monitor must not lose blocks (a gap is a sensor fault)
+
+
+def _key(e: Event) -> tuple:
+    return (e.condition, e.probe, e.onset_s, e.revolution)
+
+
+class EventTracker:
+    """What of `Monitor.events` is new since the last look: events that opened, and events that closed.
+
+    Returns (event, active) pairs in the monitor's event order; an event that opened and closed between two
+    looks (an instantaneous sensor fault, say) comes twice, first as active.
+    """
+
+    def __init__(self) -> None:
+        self._state: dict[tuple, bool] = {}  # key -> still active as last published
+
+    def update(self, events: tuple[Event, ...]) -> list[tuple[Event, bool]]:
+        out: list[tuple[Event, bool]] = []
+        for e in events:
+            k = _key(e)
+            was = self._state.get(k)
+            if was is None:
+                out.append((e, True))
+                if not e.active:
+                    out.append((e, False))
+            elif was and not e.active:
+                out.append((e, False))
+            self._state[k] = e.active
+        return out
+
+
+class DiagnosticsNode(Node):
+    """See the module docstring."""
+
+    def __init__(self) -> None:
+        super().__init__("rig_diagnostics",
+                         parameter_overrides=[Parameter("use_sim_time", Parameter.Type.BOOL, True)])
+        config_file = self.declare_parameter("config_file", "").value
+        overrides = self.declare_parameter("overrides", Parameter.Type.STRING_ARRAY).value or []
+        self.period_s = float(self.declare_parameter("diagnostics_period_s", 1.0).value)
+        if not (math.isfinite(self.period_s) and self.period_s > 0):
+            raise ConfigError("diagnostics_period_s", self.period_s, "a period > 0 s (simulation time)")
+        cfg = load_config(config_file or None, list(overrides))
+        self.monitor = Monitor(monitor_config(cfg))
+        self.tracker = EventTracker()
+        self.details: dict[tuple[str, str], str] = {}  # (probe, condition) -> detail of the open event
+        self.t_data = -math.inf  # latest data time seen (s)
+        self.next_status_s: float | None = None
+        self.n_features = self.n_events = 0
+        self.pub = {t.name: self.create_publisher(t.msgtype, t.name, t.qos)
+                    for t in (topics.DIAGNOSTICS, topics.FEATURES, topics.EVENTS)}
+        for t, cb in ((topics.PROBES, self._on_probes), (topics.KEYPHASOR, self._on_keyphasor),
+                      (topics.SPEED, self._on_speed)):
+            qos = QoSProfile(depth=max(t.qos.depth, SUBSCRIBER_DEPTH), durability=t.qos.durability)
+            self.create_subscription(t.msgtype, t.name, cb, qos)
+        self.get_logger().info("monitoring /rig/probes, /rig/keyphasor and /rig/speed")
+
+    def _on_probes(self, msg) -> None:
+        block = convert.probe_block_from_msg(msg)
+        if block.first_sample_index == 0 and self.t_data > 0:  # the simulator was reset: start over
+            self.get_logger().info(f"probe blocks restarted at sample 0 after t = {self.t_data:.3f} s: "
+                                   "restarting the monitor")
+            self.monitor = Monitor(self.monitor.config)
+            self.tracker, self.details, self.next_status_s = EventTracker(), {}, None
+            self.t_data = -math.inf
+        t_end = (block.first_sample_index + block.n_samples) / block.fs_hz
+        self._after(self.monitor.feed_block(block), t_end)
+
+    def _on_keyphasor(self, msg) -> None:
+        t = convert.keyphasor_from_msg(msg)
+        self._after(self.monitor.feed_keyphasor(t), t)
+
+    def _on_speed(self, msg) -> None:
+        t = convert.stamp_s(msg.header.stamp)
+        self._after(self.monitor.feed_speed(t, msg.speed_rpm), t)
+
+    def _after(self, features: list[Features], t_s: float) -> None:
+        """Publish what one input produced: its revolutions' features, new events, the status when due."""
+        self.t_data = max(self.t_data, t_s)
+        for f in features:
+            self.pub[topics.FEATURES.name].publish(convert.revolution_features_msg(f))
+            self.n_features += 1
+        changed = self.tracker.update(self.monitor.events)
+        for e, active in changed:
+            self.pub[topics.EVENTS.name].publish(convert.condition_event_msg(e, active))
+            self.n_events += 1
+            where = (e.probe, e.condition)
+            if active and e.active:
+                self.details[where] = e.detail
+            elif not active:
+                self.details.pop(where, None)
+            self.get_logger().info(f"{e.condition} at {e.probe}: "
+                                   + (f"onset {e.onset_s:.4f} s ({e.detail})" if active
+                                      else f"cleared {e.clear_s:.4f} s"))
+        if self.next_status_s is None:
+            self.next_status_s = math.floor(self.t_data / self.period_s) * self.period_s + self.period_s
+        if changed or self.t_data >= self.next_status_s:
+            self.pub[topics.DIAGNOSTICS.name].publish(
+                convert.diagnostic_array_msg(self.t_data, self.monitor.status(), self.details))
+            if self.t_data >= self.next_status_s:
+                self.next_status_s = (math.floor(self.t_data / self.period_s) + 1) * self.period_s
+
+    def close(self) -> None:
+        self.get_logger().info(f"published {self.n_features} revolutions' features and {self.n_events} "
+                               "event messages")
+
+
+def main(args: list[str] | None = None) -> int:
+    return run_node(DiagnosticsNode, "rig_diagnostics", args)
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))

@@ -1,0 +1,173 @@
+"""Supervisor: the rig's nodes as separate processes, started, polled and stopped together.
+
+Each node runs as ``sys.executable -m nodes.<module> --ros-args -p name:=value ...`` (the project is
+installed, so this works from any directory with the venv's python), its stdout and stderr in
+``<log_dir>/<node>.log``. The children run in their own process group, so a Ctrl-C in the terminal reaches
+the supervisor alone, which then stops them in order: every node but the recorder first (SIGINT, then SIGKILL
+after a timeout), the recorder last so that it drains what the others sent and closes its bag.
+
+Environment of the children: ``ROS_DOMAIN_ID`` from ``domain_id`` (else inherited), ``ROS_LOG_DIR`` set to
+``<log_dir>/ros`` when unset.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import IO
+
+STOP_TIMEOUT_S = 10.0
+RECORDER = "rig_recorder"
+
+
+def ros_param(name: str, value: object) -> str:
+    """One ``--ros-args -p`` argument, ``name:=value``, with the value in ROS's YAML syntax."""
+    if isinstance(value, bool):
+        text = "true" if value else "false"
+    elif isinstance(value, float):
+        text = repr(value)
+    elif isinstance(value, int):
+        text = str(value)
+    elif isinstance(value, (list, tuple)):
+        text = "[" + ", ".join(_yaml_scalar(v) for v in value) + "]"
+    else:
+        text = _yaml_scalar(value)
+    return f"{name}:={text}"
+
+
+def _yaml_scalar(value: object) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, (int, float)):
+        return repr(value)
+    s = str(value).replace("\\", "\\\\").replace('"', '\\"')
+    return f'"{s}"'
+
+
+@dataclass
+class Child:
+    """One node process."""
+
+    name: str  # the ROS node name, e.g. rig_simulator
+    module: str  # e.g. nodes.simulator_node
+    proc: subprocess.Popen
+    log_path: Path
+    _log: IO[bytes] = field(repr=False)
+
+    @property
+    def pid(self) -> int:
+        return self.proc.pid
+
+    def last_lines(self, n: int = 5) -> list[str]:
+        """The last ``n`` non-empty lines of the node's log."""
+        try:
+            text = self.log_path.read_text(encoding="utf-8", errors="replace")
+        except OSError:
+            return []
+        return [ln for ln in text.splitlines() if ln.strip()][-n:]
+
+
+def _exit_text(code: int) -> str:
+    if code < 0:
+        try:
+            return f"was killed by {signal.Signals(-code).name}"
+        except ValueError:
+            return f"was killed by signal {-code}"
+    return f"exited with code {code}"
+
+
+class Supervisor:
+    """Start rig nodes, watch them, stop them all when one dies or on request.
+
+    Parameters
+    ----------
+    log_dir : Path
+        Where each node's log goes (created).
+    domain_id : int, optional
+        ROS_DOMAIN_ID of the children (default: inherited).
+    env : mapping, optional
+        Base environment (default ``os.environ``).
+    """
+
+    def __init__(self, log_dir: Path, domain_id: int | None = None, env: Mapping[str, str] | None = None
+                 ) -> None:
+        self.log_dir = Path(log_dir)
+        self.log_dir.mkdir(parents=True, exist_ok=True)
+        self.env = dict(os.environ if env is None else env)
+        if domain_id is not None:
+            self.env["ROS_DOMAIN_ID"] = str(domain_id)
+        if not self.env.get("ROS_LOG_DIR"):
+            self.env["ROS_LOG_DIR"] = str(self.log_dir / "ros")
+        self.children: list[Child] = []
+
+    def start(self, name: str, module: str, params: Mapping[str, object] | Iterable[str] = ()) -> Child:
+        """Start ``python -m module --ros-args -p ...``; ``params`` maps names to values (or is ready
+        ``name:=value`` strings)."""
+        args = [sys.executable, "-m", module, "--ros-args"]
+        items = ([ros_param(k, v) for k, v in params.items()] if isinstance(params, Mapping)
+                 else list(params))
+        for p in items:
+            args += ["-p", p]
+        log_path = self.log_dir / f"{name}.log"
+        log = log_path.open("ab")
+        proc = subprocess.Popen(args, env=self.env, stdin=subprocess.DEVNULL, stdout=log,
+                                stderr=subprocess.STDOUT, start_new_session=True)
+        child = Child(name, module, proc, log_path, log)
+        self.children.append(child)
+        return child
+
+    def child(self, name: str) -> Child:
+        return next(c for c in self.children if c.name == name)
+
+    def poll(self) -> Child | None:
+        """The first child that has exited, or None while all run."""
+        for c in self.children:
+            if c.proc.poll() is not None:
+                return c
+        return None
+
+    def failure(self, child: Child) -> str:
+        """``rig_simulator exited with code 2: <its last log line>``."""
+        code = child.proc.returncode
+        last = child.last_lines(1)
+        return f"{child.name} {_exit_text(code)}" + (f": {last[0].strip()}" if last else "")
+
+    def stop(self, timeout_s: float = STOP_TIMEOUT_S, names: Sequence[str] | None = None) -> dict[str, int]:
+        """Stop the children (those named, else all): SIGINT, wait, SIGKILL after ``timeout_s``; the
+        recorder after every other node. Return each stopped child's exit code."""
+        chosen = [c for c in self.children if names is None or c.name in names]
+        first = [c for c in chosen if c.name != RECORDER]
+        last = [c for c in chosen if c.name == RECORDER]
+        codes = {}
+        for group in (first, last):
+            codes.update(_stop_all(group, timeout_s))
+        for c in chosen:
+            if not c._log.closed:
+                c._log.close()
+        return codes
+
+    def tail(self, child: Child, n: int = 10) -> str:
+        return "\n".join(f"  {child.name}| {ln}" for ln in child.last_lines(n))
+
+
+def _stop_all(children: Sequence[Child], timeout_s: float) -> dict[str, int]:
+    for c in children:
+        if c.proc.poll() is None:
+            try:
+                c.proc.send_signal(signal.SIGINT)
+            except ProcessLookupError:
+                pass
+    deadline = time.monotonic() + timeout_s
+    for c in children:
+        try:
+            c.proc.wait(max(0.0, deadline - time.monotonic()))
+        except subprocess.TimeoutExpired:
+            c.proc.kill()
+            c.proc.wait()
+    return {c.name: c.proc.returncode for c in children}
