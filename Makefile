@@ -24,8 +24,12 @@ $(VENV)/.pip-installed: pyproject.toml msgs_schema/requirements-build.txt
 	$(PY) -m pip install -e '.[test]' -r msgs_schema/requirements-build.txt
 	touch $@
 
+# Also headless Chromium (Debian's chromium, as root), for the browser test of `rotor-rig view --web`.
 $(VENV)/.installed: $(VENV)/.pip-installed $(MSGS_SOURCES)
 	bash msgs_schema/build.sh $(VENV)
+	command -v chromium >/dev/null || apt-get install -y --no-install-recommends chromium \
+		|| { apt-get update && apt-get install -y --no-install-recommends chromium; } \
+		|| { echo 'make: could not install chromium (apt-get install chromium, as root); the browser test needs it' >&2; exit 1; }
 	touch $@
 
 run: $(VENV)/.installed

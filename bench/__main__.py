@@ -1,4 +1,4 @@
-"""``python -m bench [solver|sweep|rig|diagnostics] [flags]``: run the benchmarks and print their figures.
+"""``python -m bench [solver|sweep|rig|diagnostics|view] [flags]``: run the benchmarks, print their figures.
 
 Without a name both run, the solver's first; flags such as ``--quick`` and ``--json`` go to each.
 """
@@ -7,10 +7,10 @@ from __future__ import annotations
 
 import sys
 
-from . import diagnostics, rig_realtime, solver_rtf, sweep_speed
+from . import diagnostics, rig_realtime, solver_rtf, sweep_speed, view_convert
 
 BENCHMARKS = {"solver": solver_rtf.main, "sweep": sweep_speed.main, "rig": rig_realtime.main,
-              "diagnostics": diagnostics.main}
+              "diagnostics": diagnostics.main, "view": view_convert.main}
 
 
 def main(argv: list[str] | None = None) -> int:

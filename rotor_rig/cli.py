@@ -406,6 +406,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     cli_diagnose.add_parser(sub, common)
 
+    from . import cli_play
+
+    cli_play.add_parser(sub, common)
+
     from . import cli_score
 
     cli_score.add_parser(sub, common)
@@ -413,6 +417,10 @@ def build_parser() -> argparse.ArgumentParser:
     from . import cli_reproduce
 
     cli_reproduce.add_parser(sub, common)
+
+    from . import cli_view
+
+    cli_view.add_parser(sub, common)
 
     p = sub.add_parser("bench", parents=[common],
                        help="solver real-time-factor benchmark (bench/solver_rtf.py)")

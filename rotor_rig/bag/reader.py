@@ -1,0 +1,201 @@
+"""Read a rosbag2 MCAP bag (ours or any other writer's) as raw CDR messages in log-time order.
+
+The reader streams the files record by record instead of seeking to the summary, so a bag cut short by a
+crash, or damaged in the middle, yields everything before the damage; `BagStream.error` then says where it
+stopped and why. Messages are yielded in log-time order: MCAP only orders them within a chunk, so a
+reordering window of ``REORDER_WINDOW_NS`` holds messages back until nothing earlier can still come (rosbag2
+and our recorder write in receive order, a few ms apart at most).
+"""
+
+from __future__ import annotations
+
+import heapq
+import os
+import struct
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+from mcap.exceptions import McapError
+from mcap.reader import make_reader
+from mcap.records import Channel, Message, Schema
+from mcap.stream_reader import StreamReader
+
+from rotor_rig.bag.types import QosProfile
+from rotor_rig.errors import BagError
+
+__all__ = ["BagMessage", "BagStream", "BagTopic", "bag_files", "bag_topics", "parse_qos"]
+
+REORDER_WINDOW_NS = 2_000_000_000
+
+_HISTORY = {0: "system_default", 1: "keep_last", 2: "keep_all", 3: "unknown"}
+_RELIABILITY = {0: "system_default", 1: "reliable", 2: "best_effort", 3: "unknown", 4: "best_available"}
+_DURABILITY = {0: "system_default", 1: "transient_local", 2: "volatile", 3: "unknown", 4: "best_available"}
+_LIVELINESS = {0: "system_default", 1: "automatic", 3: "manual_by_topic", 4: "unknown", 5: "best_available"}
+
+
+@dataclass(frozen=True)
+class BagTopic:
+    """A channel of the bag: topic name, ``pkg/msg/Type`` and the QoS its publishers offered (or none)."""
+
+    name: str
+    type_name: str
+    encoding: str
+    qos: tuple[QosProfile, ...] = ()
+
+
+@dataclass(frozen=True)
+class BagMessage:
+    topic: BagTopic
+    log_time_ns: int
+    publish_time_ns: int
+    data: bytes
+
+
+def bag_files(path: str | os.PathLike[str]) -> list[Path]:
+    """The MCAP files of a bag directory (in ``metadata.yaml`` order, else sorted), or a lone ``.mcap``."""
+    path = Path(path)
+    if path.is_file():
+        return [path]
+    if not path.is_dir():
+        raise BagError(f"{path}: no such bag (a rosbag2 directory or an .mcap file)")
+    meta = path / "metadata.yaml"
+    if meta.is_file():
+        try:
+            info = yaml.safe_load(meta.read_text())["rosbag2_bagfile_information"]
+            files = [path / p for p in info.get("relative_file_paths", [])]
+            if files and all(f.is_file() for f in files):
+                return files
+        except (yaml.YAMLError, KeyError, TypeError):
+            pass  # an unreadable metadata.yaml: the MCAP files themselves still tell everything
+    files = sorted(path.glob("*.mcap"))
+    if not files:
+        raise BagError(f"{path}: no .mcap file in the bag directory")
+    return files
+
+
+def parse_qos(text: str) -> tuple[QosProfile, ...]:
+    """rosbag2's ``offered_qos_profiles`` YAML (names as in Jazzy, or the enum integers of older writers)."""
+    if not text:
+        return ()
+    try:
+        items = yaml.safe_load(text) or []
+        out = []
+        for d in items:
+            def duration(v) -> int:
+                if isinstance(v, dict):
+                    return min(int(v.get("sec", 0)) * 1_000_000_000 + int(v.get("nsec", 0)), 2**63 - 1)
+                return 2**63 - 1
+
+            def name(v, table) -> str:
+                return table.get(v, "unknown") if isinstance(v, int) else str(v)
+
+            out.append(QosProfile(history=name(d.get("history", 1), _HISTORY), depth=int(d.get("depth", 10)),
+                                  reliability=name(d.get("reliability", 1), _RELIABILITY),
+                                  durability=name(d.get("durability", 2), _DURABILITY),
+                                  deadline_ns=duration(d.get("deadline")),
+                                  lifespan_ns=duration(d.get("lifespan")),
+                                  liveliness=name(d.get("liveliness", 1), _LIVELINESS),
+                                  liveliness_lease_duration_ns=duration(d.get("liveliness_lease_duration")),
+                                  avoid_ros_namespace_conventions=bool(d.get("avoid_ros_namespace_conventions"))))
+        return tuple(out)
+    except (yaml.YAMLError, TypeError, ValueError, AttributeError, BagError):
+        return ()  # unreadable QoS: the player falls back to its defaults
+
+
+@dataclass
+class BagStream:
+    """Iterate a bag's messages in log-time order; afterwards `error` says where reading stopped, if it did.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        Bag directory or ``.mcap`` file.
+    topics : sequence of str, optional
+        Only these topics.
+    start_ns : int, optional
+        Skip messages logged before this time (ns).
+
+    Attributes
+    ----------
+    topics_seen : dict of str to BagTopic
+        Channels met so far (all of them once iteration ended).
+    error : str or None
+        ``"<file>: unreadable after byte N of M (<reason>)"`` when a file could not be read to its end.
+    """
+
+    path: str | os.PathLike[str]
+    topics: Sequence[str] | None = None
+    start_ns: int | None = None
+    topics_seen: dict[str, BagTopic] = field(default_factory=dict)
+    error: str | None = None
+
+    def __iter__(self) -> Iterator[BagMessage]:
+        heap: list[tuple[int, int, BagMessage]] = []
+        order = 0
+        latest = -(2**63)
+        for msg in self._file_order():
+            latest = max(latest, msg.log_time_ns)
+            heapq.heappush(heap, (msg.log_time_ns, order, msg))
+            order += 1
+            while heap and heap[0][0] <= latest - REORDER_WINDOW_NS:
+                yield heapq.heappop(heap)[2]
+        while heap:
+            yield heapq.heappop(heap)[2]
+
+    def _file_order(self) -> Iterator[BagMessage]:
+        wanted = set(self.topics) if self.topics else None
+        for path in bag_files(self.path):
+            schemas: dict[int, Schema] = {}
+            channels: dict[int, BagTopic] = {}
+            size = path.stat().st_size
+            with path.open("rb") as f:
+                reader = StreamReader(f, skip_magic=False, emit_chunks=False)
+                good = 0  # end of the last record read whole (a chunk's messages come out after it)
+                try:
+                    for record in reader.records:
+                        good = f.tell()
+                        if isinstance(record, Schema):
+                            schemas[record.id] = record
+                        elif isinstance(record, Channel):
+                            schema = schemas.get(record.schema_id)
+                            topic = BagTopic(record.topic, schema.name if schema else "",
+                                             record.message_encoding,
+                                             parse_qos(record.metadata.get("offered_qos_profiles", "")))
+                            channels[record.id] = topic
+                            self.topics_seen.setdefault(topic.name, topic)
+                        elif isinstance(record, Message):
+                            topic = channels.get(record.channel_id)
+                            if topic is None or (wanted is not None and topic.name not in wanted):
+                                continue
+                            if self.start_ns is not None and record.log_time < self.start_ns:
+                                continue
+                            yield BagMessage(topic, record.log_time, record.publish_time, bytes(record.data))
+                except (McapError, EOFError, ValueError, OSError, KeyError, IndexError, struct.error) as e:
+                    reason = str(e) or type(e).__name__
+                    self.error = f"{path}: unreadable after byte {good} of {size} ({reason})"
+                    return
+
+
+def bag_topics(path: str | os.PathLike[str]) -> dict[str, BagTopic]:
+    """The bag's channels, from each file's summary, or by a scan where a file has none (cut short)."""
+    out: dict[str, BagTopic] = {}
+    for file in bag_files(path):
+        try:
+            with file.open("rb") as f:
+                summary = make_reader(f).get_summary()
+        except (McapError, EOFError, ValueError, OSError, KeyError, IndexError, struct.error):
+            summary = None
+        if summary is None:
+            stream = BagStream(file, topics=["\0"])  # no such topic: a scan that only collects channels
+            for _ in stream:
+                pass
+            for name, topic in stream.topics_seen.items():
+                out.setdefault(name, topic)
+            continue
+        for ch in summary.channels.values():
+            schema = summary.schemas.get(ch.schema_id)
+            out.setdefault(ch.topic, BagTopic(ch.topic, schema.name if schema else "", ch.message_encoding,
+                                              parse_qos(ch.metadata.get("offered_qos_profiles", ""))))
+    return out
