@@ -1,0 +1,146 @@
+"""``rotor-rig cmd``: one speed command or simulator service call to a running rig, and its answer."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import random
+import sys
+import time
+from collections.abc import Callable
+from typing import Any
+
+from .cli_rig import (
+    EXIT_INTERRUPTED,
+    EXIT_OK,
+    EXIT_USAGE,
+    SIMULATOR,
+    SPEED,
+    _check_domain,
+    _domain_text,
+    _ros_init,
+)
+from .config import RigConfig
+from .errors import ConfigError, RotorRigError
+
+# ----------------------------------------------------------------------------------------------------------
+# rotor-rig cmd
+
+
+SERVICES = {"pause": "/rig/pause", "resume": "/rig/resume", "step": "/rig/step_chunks",
+            "reset-sim": "/rig/reset"}
+
+
+def run(args: argparse.Namespace, cfg: RigConfig) -> int:  # noqa: ARG001
+    """Send the command, print the answer (module docstring)."""
+    _check_domain(args.domain_id)
+    if not (math.isfinite(args.timeout) and args.timeout > 0):
+        raise ConfigError("--timeout", args.timeout, "a time > 0 (s)")
+    name = args.rig_command
+    if name == "step" and not 1 <= args.count <= 100_000:
+        raise ConfigError("N", args.count, "a number of chunks in [1, 100000]")
+    rclpy = _ros_init(args.domain_id)
+    node = rclpy.create_node(f"rotor_rig_cmd_{random.SystemRandom().randrange(16**6):06x}")
+    try:
+        if name in SERVICES:
+            return _call_service(rclpy, node, args)
+        return _send_command(rclpy, node, args)
+    except KeyboardInterrupt:
+        print("rotor-rig: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+
+
+def _spin_for(rclpy: Any, node: Any, cond: Callable[[], bool], deadline: float) -> bool:
+    while not cond():
+        if time.monotonic() > deadline:
+            return False
+        rclpy.spin_once(node, timeout_sec=0.02)
+    return True
+
+
+def _no_answer(what: str, args: argparse.Namespace) -> RotorRigError:
+    return RotorRigError(f"no answer from {what} within {args.timeout:g} s on ROS_DOMAIN_ID "
+                         f"{_domain_text(args.domain_id)}: is the rig up (rotor-rig up)?")
+
+
+def _call_service(rclpy: Any, node: Any, args: argparse.Namespace) -> int:
+    from rotor_rig_msgs.srv import Reset, StepChunks
+    from std_srvs.srv import Trigger
+
+    name = args.rig_command
+    srv = SERVICES[name]
+    if name == "step":
+        client, req = node.create_client(StepChunks, srv), StepChunks.Request(count=args.count)
+    elif name == "reset-sim":
+        client, req = node.create_client(Reset, srv), Reset.Request(overrides=list(args.overrides))
+    else:
+        client, req = node.create_client(Trigger, srv), Trigger.Request()
+    deadline = time.monotonic() + args.timeout
+    if not _spin_for(rclpy, node, client.service_is_ready, deadline):
+        raise _no_answer(f"{SIMULATOR} ({srv})", args)
+    future = client.call_async(req)
+    if not _spin_for(rclpy, node, future.done, deadline):
+        raise _no_answer(f"{SIMULATOR} ({srv})", args)
+    resp = future.result()
+    if resp.success:
+        print(f"{name}: {resp.message}")
+        return EXIT_OK
+    print(f"rotor-rig: {name} refused: {resp.message}", file=sys.stderr)
+    return EXIT_USAGE
+
+
+def _send_command(rclpy: Any, node: Any, args: argparse.Namespace) -> int:
+    from rclpy.qos import QoSProfile
+    from rotor_rig_msgs.msg import SpeedCommand
+
+    from nodes import topics
+
+    name = args.rig_command
+    cmd_id = random.SystemRandom().randint(1, 2**32 - 1)
+    msg = SpeedCommand(command=name, id=cmd_id)
+    if name == "goto":
+        msg.target_rpm, msg.rate_rpm_per_s = args.to_rpm, args.rate
+    elif name in ("runup", "coastdown"):
+        msg.from_rpm, msg.to_rpm, msg.rate_rpm_per_s = args.from_rpm, args.to_rpm, args.rate
+    elif name == "dwell":
+        msg.duration_s = args.seconds
+    elif name == "profile":
+        msg.profile = args.text
+    statuses: list[Any] = []
+    status_qos = QoSProfile(depth=50, durability=topics.SPEED_STATUS.qos.durability)
+    st, ct = topics.SPEED_STATUS, topics.SPEED_COMMAND
+    node.create_subscription(st.msgtype, st.name, statuses.append, status_qos)
+    pub = node.create_publisher(ct.msgtype, ct.name, ct.qos)
+    deadline = time.monotonic() + args.timeout
+    # Matched with every subscriber the graph shows (the speed node, a recorder), and the latched status
+    # received, so the answer is the first status after it.
+    def matched() -> bool:
+        n = pub.get_subscription_count()
+        return n > 0 and n >= node.count_subscribers(ct.name) and len(statuses) > 0
+
+    ok = _spin_for(rclpy, node, matched, deadline)
+    if not ok:
+        raise _no_answer(f"{SPEED} (/rig/speed_command, /rig/speed_status)", args)
+    n_before = len(statuses)
+    pub.publish(msg)
+    answer: list[Any] = []
+
+    def answered() -> bool:
+        answer.extend(s for s in statuses[n_before:] if s.command_id == cmd_id)
+        return bool(answer)
+
+    if not _spin_for(rclpy, node, answered, deadline):
+        raise _no_answer(f"{SPEED} (/rig/speed_status)", args)
+    from rclpy.duration import Duration
+
+    pub.wait_for_all_acked(Duration(seconds=1.0))  # the recorder has it too before we go
+    s = answer[0]
+    if not s.accepted:
+        print(f"rotor-rig: {name} rejected: {s.reason}", file=sys.stderr)
+        return EXIT_USAGE
+    active = s.active_command or "idle"
+    print(f"{name} accepted (id {cmd_id}): active {active}, setpoint {s.setpoint_rpm:g} rpm")
+    return EXIT_OK

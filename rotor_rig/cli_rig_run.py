@@ -1,0 +1,312 @@
+"""``rotor-rig run``: the main job on the ROS rig, a speed profile fast-forwarded, recorded, read back,
+diagnosed and summarised (the helpers it shares with ``up`` and ``cmd`` are in `rotor_rig.cli_rig`)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import random
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from .cli_rig import (
+    CHUNK_S,
+    DIAGNOSTICS,
+    DRAIN_TIMEOUT_S,
+    EXIT_ERROR,
+    EXIT_INTERRUPTED,
+    EXIT_OK,
+    MODULES,
+    READY_TIMEOUT_S,
+    RECORDER,
+    SIMULATOR,
+    SPEED,
+    STALL_TIMEOUT_S,
+    STATS_PERIOD_S,
+    _bag_counts,
+    _check_domain,
+    _check_rtf,
+    _missing,
+    _node_params,
+    _Rig,
+    _ros_init,
+    _run_dir,
+    _sigterm_as_interrupt,
+    _TerminatedError,
+    check_profile,
+    profile_text,
+)
+from .config import RigConfig
+from .errors import RotorRigError
+
+# ----------------------------------------------------------------------------------------------------------
+# rotor-rig run
+
+
+def run(args: argparse.Namespace, cfg: RigConfig) -> int:
+    """The main job (module docstring)."""
+    rtf = _check_rtf(args.rtf)
+    _check_domain(args.domain_id)
+    text = profile_text(args.profile)
+    duration = check_profile(text, cfg)
+    run_dir = _run_dir(args.out, "--out")
+    bag_dir = run_dir / "bag"
+    _sigterm_as_interrupt()
+
+    from nodes.supervisor import Supervisor
+
+    sup = Supervisor(run_dir / "logs", args.domain_id)
+    rclpy = _ros_init(args.domain_id)
+    node = rclpy.create_node(f"rotor_rig_run_{random.SystemRandom().randrange(16**6):06x}")
+    t_start = time.monotonic()
+    timing: dict[str, float] = {}
+    try:
+        rig = _Rig(sup, node, rclpy)
+        common = _node_params(args)
+        sup.start(RECORDER, MODULES[RECORDER], {"bag_dir": str(bag_dir), "use_sim_time": True})
+        awaited = [RECORDER]
+        if args.live_diagnostics:
+            sup.start(DIAGNOSTICS, MODULES[DIAGNOSTICS], common)
+            awaited.append(DIAGNOSTICS)
+        sup.start(SPEED, MODULES[SPEED], {**common, "profile": text})
+        sup.start(SIMULATOR, MODULES[SIMULATOR], {**common, "real_time_factor": rtf, "start_paused": True,
+                                                  "chunk_s": CHUNK_S, "stats_period_s": STATS_PERIOD_S,
+                                                  "await_subscribers": awaited, "stop_at_s": duration})
+        _run_profile(rig, bag_dir, duration, rtf, timing)
+        _drain(rig, bag_dir, duration)
+        codes = sup.stop()
+    except (KeyboardInterrupt, _TerminatedError):
+        sup.stop()
+        print(f"rotor-rig: interrupted; the bag so far is in {bag_dir}", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except RotorRigError as e:
+        sup.stop()
+        print(f"rotor-rig: {e} (logs in {sup.log_dir})", file=sys.stderr)
+        for c in sup.children:
+            print(sup.tail(c, 5), file=sys.stderr)
+        return EXIT_ERROR
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    summary = summarize_bag(bag_dir)
+    summary["diagnosis"] = _diagnose(bag_dir, cfg)
+    summary.update(run_dir=str(run_dir), bag_dir=str(bag_dir), profile=text, profile_duration_s=duration,
+                   target_rtf=rtf, wall_s=timing["wall_s"], total_wall_s=time.monotonic() - t_start,
+                   exit_codes=codes)
+    summary["achieved_rtf"] = summary["sim_duration_s"] / timing["wall_s"] if timing["wall_s"] > 0 else None
+    reasons = []
+    if not summary["probes_contiguous"]:
+        reasons.append(f"probe blocks not contiguous ({summary['probe_gaps']} gaps)")
+    if summary["probe_first_sample_index"] != 0:
+        reasons.append(f"the first probe block starts at sample {summary['probe_first_sample_index']}, not 0")
+    if summary["sim_duration_s"] + 1e-9 < duration:
+        reasons.append(f"the recording covers {summary['sim_duration_s']:.3f} s of the "
+                       f"{duration:g}-s profile")
+    bad = {k: v for k, v in codes.items() if v != 0}
+    if bad:
+        reasons.append("nodes did not stop cleanly: " + ", ".join(f"{k} {v}" for k, v in bad.items()))
+    summary["ok"] = not reasons
+    summary["reason"] = "; ".join(reasons)
+    (run_dir / "summary.json").write_text(json.dumps(summary, indent=2, allow_nan=False) + "\n",
+                                          encoding="utf-8")
+    if args.json:
+        print(json.dumps(summary, indent=2, allow_nan=False))
+    else:
+        for line in summary_lines(summary):
+            print(line)
+    if reasons:
+        print(f"rotor-rig: run incomplete: {summary['reason']}", file=sys.stderr)
+        return EXIT_ERROR
+    return EXIT_OK
+
+
+def _run_profile(rig: _Rig, bag_dir: Path, duration: float, rtf: float, timing: dict[str, float]) -> None:
+    """Wait for the rig, resume, follow the sim time to the profile's end (where the simulator pauses itself:
+    its ``stop_at_s``)."""
+    from std_srvs.srv import Trigger
+
+    from nodes import topics
+
+    from .progress import ProgressBar
+
+    node = rig.node
+    recorded = [t.name for t in topics.RECORDED]
+    sim_pubs = [topics.CLOCK.name, topics.PROBES.name, topics.GROUND_TRUTH.name, topics.STATS.name]
+    need_subs = {RECORDER: recorded, SIMULATOR: [topics.SPEED_TRAJECTORY.name]}
+    need_pubs = {SIMULATOR: sim_pubs, SPEED: [topics.SPEED_TRAJECTORY.name]}
+    state = {"missing": ["the graph"]}
+
+    def ready() -> bool:
+        state["missing"] = _missing(node, need_subs, need_pubs, rig.clients)
+        return not state["missing"]
+
+    rig.spin_until(ready, READY_TIMEOUT_S, lambda: "the rig: " + ", ".join(state["missing"]))
+    # The graph shows the endpoints; the simulator's /rig/stats in the bag shows its writers matched the
+    # recorder's readers, so nothing it publishes from the resume on is lost to discovery.
+    rig.spin_until(lambda: _bag_counts(bag_dir).get(topics.STATS.name, 0) > 0, READY_TIMEOUT_S,
+                   "the recorder to record the simulator's /rig/stats")
+    rig.call("/rig/resume", Trigger.Request())
+    t0 = time.monotonic()
+    n_resumed = len(rig.stats)
+    bar = ProgressBar("rig run (sim s)")
+    total = max(1, math.ceil(duration))
+    last = {"t": -1.0, "wall": t0}
+
+    def progressed() -> bool:
+        now = time.monotonic()
+        if rig.clock_s > last["t"]:
+            last["t"], last["wall"] = rig.clock_s, now
+            bar(min(int(rig.clock_s), total), total)
+        # The simulator stopped on an error (it stays up, paused, and says why in SimStats.error).
+        stopped = next((st.error for st in rig.stats[n_resumed:] if st.error), "")
+        if stopped:
+            raise RotorRigError(f"{SIMULATOR}: {stopped}")
+        if now - last["wall"] > STALL_TIMEOUT_S:
+            log = rig.sup.child(SIMULATOR).last_lines(1)
+            raise RotorRigError(f"{SIMULATOR} stopped advancing at t = {max(last['t'], 0):.3f} s"
+                                + (f": {log[0].strip()}" if log else ""))
+        done = [st for st in rig.stats[n_resumed:] if st.paused and st.sim_time_s >= duration - 1e-9]
+        if done:
+            timing["wall_s"] = now - t0  # to within a stats period (STATS_PERIOD_S)
+        return bool(done)
+
+    try:
+        rig.spin_until(progressed, 1e9, "the profile's end")
+        bar(total, total)
+    finally:
+        bar.close()
+
+
+def _drain(rig: _Rig, bag_dir: Path, duration: float) -> None:
+    """Wait until the bag holds every message of each chunk the simulator published (its final
+    SimStats.chunks): the probe block, /clock, /rig/speed and /rig/ground_truth. A busy recorder works
+    through its subscriptions unevenly, so one topic can trail the others by seconds."""
+    from nodes import topics
+
+    n_stats = len(rig.stats)
+    rig.spin_until(lambda: len(rig.stats) > n_stats, 10.0, "the simulator's final stats")
+    chunks = rig.stats[-1].chunks
+    per_chunk = (topics.PROBES.name, topics.CLOCK.name, topics.SPEED.name, topics.GROUND_TRUTH.name)
+
+    def behind() -> bool:
+        counts = _bag_counts(bag_dir)
+        return any(counts.get(t, 0) < chunks for t in per_chunk)
+
+    deadline = time.monotonic() + DRAIN_TIMEOUT_S
+    while behind() and time.monotonic() < deadline:
+        rig.check_children()
+        rig.rclpy.spin_once(rig.node, timeout_sec=0.2)  # a poll rate: the bag commits once a second
+
+
+def _diagnose(bag_dir: Path, cfg: RigConfig) -> dict[str, Any]:
+    """The diagnostics run on the recording (`rotor-rig diagnose`'s report): the same code as the live node,
+    over every recorded sample whatever the host's load."""
+    from nodes.bag_io import diagnose_recording, read_rig_bag
+
+    from .cli_diagnose import report
+
+    rec = read_rig_bag(bag_dir)
+    revolutions = 0
+
+    def count(features: list) -> None:
+        nonlocal revolutions
+        revolutions += len(features)
+
+    return report(rec, diagnose_recording(rec, cfg, on_features=count), revolutions)
+
+
+def summarize_bag(bag_dir: Path) -> dict[str, Any]:
+    """Read the bag back with ``mcap`` (and rclpy's deserializer) and summarise it."""
+    from mcap.reader import make_reader
+    from rclpy.serialization import deserialize_message
+    from rotor_rig_msgs.msg import ConditionEvent, GroundTruth, ProbeBlock, SimStats, SpeedState
+
+    from nodes import topics
+
+    files = sorted(bag_dir.glob("*.mcap"))
+    if not files:
+        raise RotorRigError(f"no MCAP file in {bag_dir}")
+    counts: dict[str, int] = {t.name: 0 for t in topics.RECORDED}
+    first_idx: list[int] = []
+    n_per: list[int] = []
+    fs = 0.0
+    speeds: list[float] = []
+    contact = n_truth = 0
+    last_stats = None
+    events: dict[tuple[str, str, float], dict[str, Any]] = {}  # the diagnostics node's, in their last state
+    for path in files:
+        with path.open("rb") as f:
+            for _schema, channel, message in make_reader(f).iter_messages(log_time_order=True):
+                topic = channel.topic
+                counts[topic] = counts.get(topic, 0) + 1
+                if topic == topics.PROBES.name:
+                    b = deserialize_message(message.data, ProbeBlock)
+                    first_idx.append(int(b.first_sample_index))
+                    n_per.append(int(b.samples_per_channel))
+                    fs = float(b.sample_rate_hz)
+                elif topic == topics.SPEED.name:
+                    speeds.append(deserialize_message(message.data, SpeedState).speed_rpm)
+                elif topic == topics.GROUND_TRUTH.name:
+                    g = deserialize_message(message.data, GroundTruth)
+                    n_truth += 1
+                    contact += any(r.in_contact for r in g.rub)
+                elif topic == topics.STATS.name:
+                    last_stats = deserialize_message(message.data, SimStats)
+                elif topic == topics.EVENTS.name:
+                    e = deserialize_message(message.data, ConditionEvent)
+                    events[(e.condition, e.probe, e.onset_s)] = {
+                        "condition": e.condition, "probe": e.probe, "onset_s": e.onset_s,
+                        "clear_s": None if math.isnan(e.clear_s) else e.clear_s,
+                        "order": None if math.isnan(e.order) else e.order}
+    order = sorted(range(len(first_idx)), key=first_idx.__getitem__)
+    idx = [first_idx[i] for i in order]
+    n = [n_per[i] for i in order]
+    gaps = sum(1 for i in range(len(idx) - 1) if idx[i] + n[i] != idx[i + 1])
+    span = (idx[-1] + n[-1] - idx[0]) / fs if idx and fs > 0 else 0.0
+    per_chunk = (topics.CLOCK.name, topics.SPEED.name, topics.GROUND_TRUTH.name)
+    return {
+        "messages": counts,
+        # Once per chunk like the probe blocks; fewer means a keep-last writer overwrote what the recorder
+        # had not yet taken (a loaded host).
+        "messages_missing": {t: max(0, len(idx) - counts.get(t, 0)) for t in per_chunk},
+        "probe_blocks": len(idx),
+        "probes_contiguous": bool(idx) and gaps == 0,
+        "probe_gaps": gaps,
+        "probe_first_sample_index": idx[0] if idx else None,
+        "sim_duration_s": span,
+        "speed_min_rpm": min(speeds) if speeds else None,
+        "speed_max_rpm": max(speeds) if speeds else None,
+        "rub_contact_fraction": contact / n_truth if n_truth else None,
+        "late_chunks": int(last_stats.late_chunks) if last_stats is not None else None,
+        "late_trajectories": int(last_stats.late_trajectories) if last_stats is not None else None,
+        "events": sorted(events.values(), key=lambda e: (e["onset_s"], e["condition"], e["probe"])),
+    }
+
+
+def summary_lines(s: dict[str, Any]) -> list[str]:
+    def num(v: Any, fmt: str) -> str:
+        return "-" if v is None else format(v, fmt)
+
+    msgs = ", ".join(f"{t} {n}" for t, n in s["messages"].items())
+    contig = "yes" if s["probes_contiguous"] else f"no ({s['probe_gaps']} gaps)"
+    return [
+        f"rig run of {s['profile']}",
+        f"simulated {s['sim_duration_s']:.2f} s (profile {s['profile_duration_s']:g} s) in "
+        f"{s['wall_s']:.2f} s "
+        f"wall: RTF {num(s['achieved_rtf'], '.2f')} (target {s['target_rtf']:g}); "
+        f"{s['total_wall_s']:.1f} s with start and stop",
+        f"probe blocks: {s['probe_blocks']}, contiguous: {contig}",
+        f"speed {num(s['speed_min_rpm'], '.0f')}-{num(s['speed_max_rpm'], '.0f')} rpm; rub contact "
+        f"{num(None if s['rub_contact_fraction'] is None else 100 * s['rub_contact_fraction'], '.1f')} % of "
+        f"chunks; late chunks {num(s['late_chunks'], 'd')}",
+        f"messages: {msgs}",
+        f"diagnosis of the recording: {len(s['diagnosis']['events'])} events"
+        + (f" (the live node recorded {len(s['events'])})" if s["events"] else "") + "".join(
+            f"\n  {e['condition']:<12s} {e['probe']:<9s} onset {e['onset_s']:8.3f} s  clear "
+            f"{num(e['clear_s'], '8.3f'):>8s} s" + ("" if e["order"] is None else f"  order {e['order']:.3f}")
+            for e in s["diagnosis"]["events"]),
+        f"wrote {s['bag_dir']}/ and {s['run_dir']}/summary.json",
+    ]
