@@ -117,7 +117,7 @@ def test_running_graph_matches_the_contract(ros_env, tmp_path) -> None:
             services = dict(node.get_service_names_and_types_by_node("rig_simulator", "/"))
             return set(contract_services()) <= set(services)
 
-        spin_until(node, graph_complete, 40.0, "every contract topic and service in the graph", procs)
+        spin_until(node, graph_complete, 120.0, "every contract topic and service in the graph", procs)
 
         for r in running:
             if r.publisher in RIG_NODES:

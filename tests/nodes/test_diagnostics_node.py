@@ -77,7 +77,7 @@ def test_live_rub_diagnosis_matches_the_offline_diagnosis_of_the_bag(ros_env, tm
         node.create_subscription(topics.PROBES.msgtype, topics.PROBES.name,
                                  lambda _raw: n_blocks.__setitem__(0, n_blocks[0] + 1), deep, raw=True)
         resume = node.create_client(Trigger, "/rig/resume")
-        spin_until(node, lambda: resume.wait_for_service(timeout_sec=0.05), 60.0, "the simulator", procs)
+        spin_until(node, lambda: resume.wait_for_service(timeout_sec=0.05), 120.0, "the simulator", procs)
         # One process at a time, each once the previous is in the graph: participants that come up together
         # can miss each other's first discovery announcements and match only seconds later.
         diag = start("nodes.diagnostics_node", ros_env, log=tmp_path / "diagnostics.log")
@@ -166,7 +166,7 @@ def test_live_rub_diagnosis_matches_the_offline_diagnosis_of_the_bag(ros_env, tm
 
 def _diagnose(*args: str, env=None) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "rotor_rig", "diagnose", *args], cwd=REPO, env=env,
-                          capture_output=True, text=True, timeout=60)
+                          capture_output=True, text=True, timeout=180)
 
 
 def test_diagnose_refuses_a_missing_or_corrupt_bag_with_one_line(tmp_path) -> None:

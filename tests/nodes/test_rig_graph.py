@@ -91,13 +91,13 @@ def test_rig_follows_commands_records_and_matches_the_offline_simulation(ros_env
 
         # Started paused; resumed once the recorder listens to every topic, so the bag holds the whole run.
         spin_until(node, lambda: all(has_subscriber(node, t.name, "rig_recorder") for t in topics.RECORDED),
-                   30.0, "the recorder's subscriptions", procs)
+                   120.0, "the recorder's subscriptions", procs)  # a cold numba cache: compiling
         resume = node.create_client(Trigger, "/rig/resume")
-        resumed = call(node, resume, Trigger.Request(), 30.0, "/rig/resume")
+        resumed = call(node, resume, Trigger.Request(), 120.0, "/rig/resume")
         assert resumed.success, resumed.message
 
         # Probe blocks: 8 channels x 256 samples at 25.6 kHz, contiguous, from sample 0.
-        spin_until(node, lambda: len(blocks) >= 30, 30.0, "30 probe blocks", procs)
+        spin_until(node, lambda: len(blocks) >= 30, 120.0, "30 probe blocks", procs)
         assert blocks[0].first_sample_index == 0
         b = blocks[-1]
         assert (b.sample_rate_hz, b.samples_per_channel) == (FS_HZ, N_SAMPLES)

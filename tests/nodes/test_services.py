@@ -49,7 +49,7 @@ def test_pause_step_resume_reset_and_parameters(ros_env, tmp_path) -> None:
         params = node.create_client(SetParameters, "/rig_simulator/set_parameters")
 
         # Paused from the start: stats say so and no block comes.
-        spin_until(node, lambda: stats and stats[-1].paused, 30.0, "a paused SimStats", procs)
+        spin_until(node, lambda: stats and stats[-1].paused, 120.0, "a paused SimStats", procs)
         spin_until(node, lambda: node.count_publishers(topics.SPEED_TRAJECTORY.name) > 0, 10.0,
                    "the speed node", procs)
         # Stepping needs the initial trajectory, which the simulator has once the speed node is up.
@@ -114,7 +114,7 @@ def test_pause_step_resume_reset_and_parameters(ros_env, tmp_path) -> None:
 ])
 def test_bad_start_parameter_exits_2_with_one_line(ros_env, param: str, named: str) -> None:
     proc = subprocess.run([sys.executable, "-m", "nodes.simulator_node", "--ros-args", "-p", param], cwd=REPO,
-                          env=ros_env, capture_output=True, text=True, timeout=60)
+                          env=ros_env, capture_output=True, text=True, timeout=180)
     assert proc.returncode == 2, proc.stderr[-2000:]
     last = proc.stderr.strip().splitlines()[-1]
     assert named in last and "Traceback" not in proc.stderr, proc.stderr[-2000:]
@@ -123,6 +123,6 @@ def test_bad_start_parameter_exits_2_with_one_line(ros_env, param: str, named: s
 def test_bad_profile_of_the_speed_node_exits_2(ros_env) -> None:
     proc = subprocess.run([sys.executable, "-m", "nodes.speed_command_node", "--ros-args", "-p",
                            "profile:=hold:1000:1,ramp:50000:100"], cwd=REPO, env=ros_env,
-                          capture_output=True, text=True, timeout=60)
+                          capture_output=True, text=True, timeout=180)
     assert proc.returncode == 2, proc.stderr[-2000:]
     assert "profile" in proc.stderr and "12000" in proc.stderr and "Traceback" not in proc.stderr

@@ -164,9 +164,13 @@ def test_up_view_rrd_records_the_live_stream(ros_env, tmp_path) -> None:
             proc.wait()
     assert proc.returncode == 130
     rows = _rows(rrd)
-    n_rev = rows["/bode/disk2/amplitude"]
+    n_rev = max(rows[f"/bode/{p}/amplitude"] for p in PLANES)
     assert n_rev > 50  # 3000 rpm: 50 revolutions a second of simulation
     for p in PLANES:
-        assert rows[f"/orbit/{p}/direct"] == rows[f"/centerline/{p}/xy"] == n_rev
+        # One row per revolution in every per-revolution entity of a plane. Between planes the live stream
+        # may differ by its last flush (1 s of data, 50 revolutions) when stopped on a loaded host: seen
+        # once, in a fresh clone's first full run (brg1 398 rows, the other planes 348).
+        assert rows[f"/orbit/{p}/direct"] == rows[f"/centerline/{p}/xy"] == rows[f"/bode/{p}/amplitude"]
+        assert rows[f"/bode/{p}/amplitude"] >= n_rev - 60
         assert 0 < rows[f"/timebase/{p}/{p}_x"] < n_rev / 50 * 25_600
     assert rows["/speed/rpm"] > 0 and rows["/stats/rtf"] > 0
