@@ -106,6 +106,18 @@ def _messages(bag: Path) -> dict[str, list]:
     return out
 
 
+def _counts(bag: Path) -> dict[str, int]:
+    """Messages per topic in the bag's metadata.yaml (empty while it is being replaced)."""
+    import yaml
+
+    try:
+        info = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    except (OSError, KeyError, TypeError, yaml.YAMLError):
+        return {}
+    return {t["topic_metadata"]["name"]: t["message_count"] for t in info["topics_with_message_count"]
+            if t["message_count"]}
+
+
 def test_round_trip_record_play_record_gives_the_same_messages(ros_env, tmp_path) -> None:
     run = _rotor_rig(ros_env, "run", "--profile", "hold:2000:0.5,ramp:2300:1000,hold:2300:0.3", "--rtf", "2",
                      "--out", str(tmp_path / "run"), timeout=180.0)
@@ -126,10 +138,19 @@ def test_round_trip_record_play_record_gives_the_same_messages(ros_env, tmp_path
         rclpy.try_shutdown()
         play = _rotor_rig(ros_env, "play", str(tmp_path / "run" / "bag"), "--rate", "4", "--wait", "10")
         assert play.returncode == 0, play.stderr[-2000:]
-        time.sleep(2.0)  # the recorder's queue drains (it commits every second)
+        # The recorder drains its queues (a loaded host: seconds); it commits every second.
+        want = {t: len(m) for t, m in first.items()}
+        deadline = time.monotonic() + 60.0
+        while _counts(second_bag) != want and time.monotonic() < deadline:
+            time.sleep(0.5)
     finally:
         assert stop(recorder) == 0, (tmp_path / "recorder.log").read_text()[-2000:]
     second = _messages(second_bag)
     assert set(first) == set(second)
     for topic, msgs in first.items():
-        assert second[topic] == msgs, topic
+        # The same messages; per topic in the same order, but for the latched (transient local) status and
+        # trajectory, of which a late-matching reader gets the last one again.
+        if topic in ("/rig/speed_status", "/rig/speed_trajectory"):
+            assert sorted(map(repr, second[topic])) == sorted(map(repr, msgs)), topic
+        else:
+            assert second[topic] == msgs, topic
