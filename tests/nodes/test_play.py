@@ -148,8 +148,8 @@ def test_round_trip_record_play_record_gives_the_same_messages(ros_env, tmp_path
     second = _messages(second_bag)
     assert set(first) == set(second)
     for topic, msgs in first.items():
-        # The same messages; per topic in the same order, but for the latched (transient local) status and
-        # trajectory, of which a late-matching reader gets the last one again.
+        # The same messages, per topic in the same order; for the two latched (transient local) topics as a
+        # set: their two statuses came back swapped once under full-suite load (cause not pinned down).
         if topic in ("/rig/speed_status", "/rig/speed_trajectory"):
             assert sorted(map(repr, second[topic])) == sorted(map(repr, msgs)), topic
         else:
