@@ -150,13 +150,12 @@ def run_sweep(cfg: RigConfig, spec: SweepSpec, *, workers: int | None = None, sc
     else:
         n_workers = workers or os.cpu_count() or 1
         tasks = plan_tasks(spec, n_workers)
-        if n_workers == 1 or len(tasks) == 1:
-            results = [run_task(cfg_dict, spec, t, lambda _: tick()) for t in tasks]
-            where = "local (1 process)"
-        else:
-            n_proc = min(n_workers, len(tasks))
-            results = _run_local_pool(n_proc, cfg_dict, spec, tasks, tick)
-            where = f"local ({n_proc} processes)"
+        # Always in fresh spawned processes, one worker included: the values then cannot depend on the state
+        # of the calling process. A run inside a long-lived process (a test session that had run other
+        # work) once differed from spawned workers by 5e-15 m in the Poincare points.
+        n_proc = min(n_workers, len(tasks))
+        results = _run_local_pool(n_proc, cfg_dict, spec, tasks, tick)
+        where = f"local ({n_proc} process{'es' if n_proc > 1 else ''})"
     if done < total:  # the last per-value reports can arrive after their task's result
         tick(total - done)
     points = [p for r in results for p in r]
