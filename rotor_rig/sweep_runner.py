@@ -106,7 +106,7 @@ def run_sweep(cfg: RigConfig, spec: SweepSpec, *, workers: int | None = None, sc
         Everything but the swept parameter.
     spec : SweepSpec
     workers : int, optional
-        Local processes (default ``os.cpu_count()``); 1 runs in this process. Ignored with ``scheduler``.
+        Local processes (default ``os.cpu_count()``), always spawned, 1 included. Ignored with ``scheduler``.
     scheduler : str, optional
         ``tcp://HOST:PORT`` of a running ``dask.distributed`` scheduler whose workers can import rotor_rig
         (the same installation); the tasks are split over the cluster's threads. Give each worker process
