@@ -174,6 +174,19 @@ def test_run_value_records_one_poincare_point_per_revolution(cfg) -> None:
     assert np.allclose(res.poincare[-20:], res.orbit[::64], rtol=0, atol=1e-9 * np.abs(res.orbit).max())
 
 
+def _chain_second_value(cfg, spec, values):
+    _, end = run_value(cfg, spec, values[0], "up")
+    return run_value(cfg, spec, values[1], "up", start=end)[0]
+
+
+def _spawned(fn, *args):
+    from concurrent.futures import ProcessPoolExecutor
+    from multiprocessing import get_context
+
+    with ProcessPoolExecutor(max_workers=1, mp_context=get_context("spawn")) as pool:
+        return pool.submit(fn, *args).result()
+
+
 def test_continuation_hands_the_state_forward(cfg) -> None:
     values = (2000.0, 2200.0)
     cont = run_sweep(cfg, SweepSpec("speed", values, directions=("up",), **SHORT), workers=1)
@@ -183,9 +196,9 @@ def test_continuation_hands_the_state_forward(cfg) -> None:
     assert cont.points[0].classification == fixed.points[0].classification
     # The second starts from the first's end, so it is a different run ...
     assert not np.array_equal(cont.points[1].poincare, fixed.points[1].poincare)
-    # ... exactly the run that `run_value` makes from that end state ...
-    _, end = run_value(cfg, cont.spec, values[0], "up")
-    again, _ = run_value(cfg, cont.spec, values[1], "up", start=end)
+    # ... exactly the run that `run_value` makes from that end state, in a fresh process like the sweep's
+    # (inside this long-lived test process a run has differed from a spawned one in the last bits) ...
+    again = _spawned(_chain_second_value, cfg, cont.spec, values)
     assert np.array_equal(again.poincare, cont.points[1].poincare)
     # ... which settles on the same orbit as the fresh start (one period-1 orbit below the critical).
     size = np.ptp(fixed.points[1].orbit, axis=0).max()
