@@ -23,6 +23,7 @@ from rotor_rig.bag.reader import BagStream, BagTopic, bag_topics
 from rotor_rig.bag.types import QosProfile
 
 CLOCK_TOPIC = "/clock"
+ACK_TIMEOUT_S = 10.0  # at the end, how long reliable subscribers may take to acknowledge the last messages
 
 
 @dataclass
@@ -153,7 +154,21 @@ def play(bag: str, *, rate: float = 1.0, loop: bool = False, start_offset_s: flo
             if not loop:
                 return result
     finally:
+        _await_acks(node, ACK_TIMEOUT_S)
         node.destroy_node()
+
+
+def _await_acks(node: PlayerNode, timeout_s: float) -> None:
+    """Before the publishers go: let reliable subscribers acknowledge what was sent (a writer destroyed
+    with samples in flight loses them)."""
+    from rclpy.duration import Duration
+
+    deadline = time.monotonic() + timeout_s
+    for pub in [p for p in node.publishers_by_topic.values() if p is not None]:
+        left = deadline - time.monotonic()
+        if left <= 0:
+            return
+        pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9)))
 
 
 def _first_log_time(bag: str, topics: Sequence[str] | None) -> int | None:
