@@ -33,6 +33,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from rotor_rig.bag.reader import committed_counts
+
 SPEED_RPM = 3750.0
 WARMUP_S = 3.0
 LADDER = (2.0, 4.0, 6.0, 8.0, 12.0)
@@ -166,7 +168,7 @@ class Rig:
         self.spin_until(lambda: len(self.stats) > n + 1 and self.stats[-1][1].paused, 30.0, "paused stats")
         final = self.stats[-1][1].chunks
         deadline = time.monotonic() + 60.0
-        while _bag_blocks(self.bag_dir) < final and time.monotonic() < deadline:
+        while committed_counts(self.bag_dir).get("/rig/probes", 0) < final and time.monotonic() < deadline:
             self.spin_for(0.5)
         for p in self.procs[1:]:
             _stop(p)
@@ -186,17 +188,6 @@ def _stop(p: subprocess.Popen) -> None:
         except subprocess.TimeoutExpired:
             p.kill()
             p.wait()
-
-
-def _bag_blocks(bag_dir: Path) -> int:
-    import yaml
-
-    try:
-        info = yaml.safe_load((bag_dir / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
-    except (OSError, KeyError, TypeError, yaml.YAMLError):
-        return 0
-    return sum(t["message_count"] for t in info["topics_with_message_count"]
-               if t["topic_metadata"]["name"] == "/rig/probes")
 
 
 def _bag_indices(bag_dir: Path) -> list[int]:

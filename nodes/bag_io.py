@@ -87,6 +87,17 @@ class RigRecording:
         return (b.first_sample_index + b.n_samples - a.first_sample_index) / a.fs_hz
 
 
+def rig_bag_files(bag_dir: str | Path) -> list[Path]:
+    """The MCAP files of a recorder's bag directory, sorted (RotorRigError when there is none)."""
+    bag_dir = Path(bag_dir)
+    if not bag_dir.is_dir():
+        raise RotorRigError(f"no bag directory {bag_dir}")
+    files = sorted(bag_dir.glob("*.mcap"))
+    if not files:
+        raise RotorRigError(f"no MCAP file in {bag_dir}")
+    return files
+
+
 def read_rig_bag(bag_dir: str | Path) -> RigRecording:
     """Read a rig bag directory (the recorder's ``*.mcap``) into a `RigRecording`.
 
@@ -102,11 +113,7 @@ def read_rig_bag(bag_dir: str | Path) -> RigRecording:
     from nodes import convert, topics
 
     bag_dir = Path(bag_dir)
-    if not bag_dir.is_dir():
-        raise RotorRigError(f"no bag directory {bag_dir}")
-    files = sorted(bag_dir.glob("*.mcap"))
-    if not files:
-        raise RotorRigError(f"no MCAP file in {bag_dir}")
+    files = rig_bag_files(bag_dir)
     rec = RigRecording(bag_dir)
     kp: list[float] = []
     speed: list[tuple[float, float]] = []

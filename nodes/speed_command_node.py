@@ -80,7 +80,7 @@ class SpeedCommandNode(Node):
         self._status(CommandResult(True, "", self.commander.status(0.0)))
 
     def _on_clock(self, msg) -> None:
-        t = msg.clock.sec + 1e-9 * msg.clock.nanosec
+        t = convert.stamp_s(msg.clock)
         if t < self.t_clock:
             self.get_logger().info(f"/clock went back from {self.t_clock:.3f} s to {t:.3f} s: restarting")
             self._start()

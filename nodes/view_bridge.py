@@ -13,10 +13,11 @@ from pathlib import Path
 from typing import Any
 
 from nodes import convert, topics
+from nodes.bag_io import rig_bag_files
 from rotor_rig.errors import RotorRigError
 from rotor_rig.view import RigViewLogger
 
-__all__ = ["FED_TOPICS", "bag_files", "bag_span_s", "feed", "stream_rig_bag"]
+__all__ = ["FED_TOPICS", "bag_span_s", "feed", "stream_rig_bag"]
 
 FED_TOPICS = (topics.PROBES, topics.KEYPHASOR, topics.SPEED, topics.STATS, topics.EVENTS)
 
@@ -36,24 +37,13 @@ def feed(logger: RigViewLogger, topic: str, msg: Any) -> None:
         logger.feed_event(convert.event_from_msg(msg), bool(msg.active))
 
 
-def bag_files(bag_dir: str | Path) -> list[Path]:
-    """The MCAP files of a bag directory (RotorRigError when there is none)."""
-    bag_dir = Path(bag_dir)
-    if not bag_dir.is_dir():
-        raise RotorRigError(f"no bag directory {bag_dir}")
-    files = sorted(bag_dir.glob("*.mcap"))
-    if not files:
-        raise RotorRigError(f"no MCAP file in {bag_dir}")
-    return files
-
-
 def bag_span_s(bag_dir: str | Path) -> float | None:
     """Log-time span of the bag (s) from the MCAP summaries, None when a file has none (a recording cut
     short before its index was written)."""
     from mcap.reader import make_reader
 
     lo, hi = None, None
-    for path in bag_files(bag_dir):
+    for path in rig_bag_files(bag_dir):
         try:
             with path.open("rb") as f:
                 summary = make_reader(f).get_summary()
@@ -79,7 +69,7 @@ def stream_rig_bag(bag_dir: str | Path, wanted=FED_TOPICS) -> Iterator[tuple[str
     from rclpy.serialization import deserialize_message
 
     types = {t.name: t.msgtype for t in wanted}
-    for path in bag_files(bag_dir):
+    for path in rig_bag_files(bag_dir):
         try:
             with path.open("rb") as f:
                 for _schema, channel, message in make_reader(f).iter_messages(topics=list(types),

@@ -267,10 +267,11 @@ def _cmd_simulate(args: argparse.Namespace, cfg: RigConfig) -> int:
     return EXIT_OK
 
 
-def _new_run_dir(root: Path) -> Path:
-    """``root/<YYYYmmdd-HHMMSS>``, with a ``-2``, ``-3``... suffix if two runs start in the same second."""
+def _new_run_dir(root: Path, stamp: str | None = None) -> Path:
+    """``root/<stamp>`` (default the local time, ``YYYYmmdd-HHMMSS``), with a ``-2``, ``-3``... suffix if two
+    runs start in the same second."""
     root.mkdir(parents=True, exist_ok=True)
-    stamp = _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
+    stamp = stamp or _dt.datetime.now().strftime("%Y%m%d-%H%M%S")
     for i in range(1, 1000):
         d = root / (stamp if i == 1 else f"{stamp}-{i}")
         try:

@@ -190,16 +190,9 @@ def check_profile(text: str, cfg: RigConfig, start_rpm: float | None = None) -> 
 
 def _utc_run_dir(root: Path = Path("recordings")) -> Path:
     """``recordings/<YYYYmmddTHHMMSSZ>`` (UTC), with ``-2``, ``-3``... if two runs start in one second."""
-    root.mkdir(parents=True, exist_ok=True)
-    stamp = _dt.datetime.now(_dt.UTC).strftime("%Y%m%dT%H%M%SZ")
-    for i in range(1, 1000):
-        d = root / (stamp if i == 1 else f"{stamp}-{i}")
-        try:
-            d.mkdir()
-            return d
-        except FileExistsError:
-            continue
-    raise RotorRigError(f"cannot create a new run directory under {root}")
+    from .cli import _new_run_dir
+
+    return _new_run_dir(root, _dt.datetime.now(_dt.UTC).strftime("%Y%m%dT%H%M%SZ"))
 
 
 def _run_dir(out: Path | None, flag: str) -> Path:
@@ -275,9 +268,10 @@ class _Rig:
         from rotor_rig_msgs.srv import StepChunks
         from std_srvs.srv import Trigger
 
-        from nodes import topics
+        from nodes import convert, topics
 
         self.sup, self.node, self.rclpy = sup, node, rclpy
+        self._stamp_s = convert.stamp_s
         self.clock_s = -1.0
         self.stats: list[Any] = []
         node.create_subscription(topics.CLOCK.msgtype, topics.CLOCK.name, self._on_clock, topics.CLOCK.qos)
@@ -287,7 +281,7 @@ class _Rig:
                         "/rig/step_chunks": node.create_client(StepChunks, "/rig/step_chunks")}
 
     def _on_clock(self, msg: Any) -> None:
-        self.clock_s = msg.clock.sec + 1e-9 * msg.clock.nanosec
+        self.clock_s = self._stamp_s(msg.clock)
 
     def check_children(self) -> None:
         dead = self.sup.poll()
@@ -307,18 +301,6 @@ class _Rig:
         future = self.clients[name].call_async(request)
         self.spin_until(future.done, timeout_s, f"the answer of {name}")
         return future.result()
-
-
-def _bag_counts(bag_dir: Path) -> dict[str, int]:
-    """Messages per topic in the bag's metadata.yaml as last committed ({} while there is none)."""
-    import yaml
-
-    try:
-        info = yaml.safe_load((bag_dir / "metadata.yaml").read_text(encoding="utf-8"))
-        topics = info["rosbag2_bagfile_information"]["topics_with_message_count"]
-        return {t["topic_metadata"]["name"]: int(t["message_count"]) for t in topics}
-    except (OSError, KeyError, TypeError, ValueError, yaml.YAMLError):
-        return {}
 
 
 def cmd_run(args: argparse.Namespace, cfg: RigConfig) -> int:

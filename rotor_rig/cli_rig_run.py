@@ -12,6 +12,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from .bag.reader import committed_counts
 from .cli_rig import (
     CHUNK_S,
     DIAGNOSTICS,
@@ -26,7 +27,6 @@ from .cli_rig import (
     SPEED,
     STALL_TIMEOUT_S,
     STATS_PERIOD_S,
-    _bag_counts,
     _check_domain,
     _check_rtf,
     _missing,
@@ -146,7 +146,7 @@ def _run_profile(rig: _Rig, bag_dir: Path, duration: float, rtf: float, timing: 
     rig.spin_until(ready, READY_TIMEOUT_S, lambda: "the rig: " + ", ".join(state["missing"]))
     # The graph shows the endpoints; the simulator's /rig/stats in the bag shows its writers matched the
     # recorder's readers, so nothing it publishes from the resume on is lost to discovery.
-    rig.spin_until(lambda: _bag_counts(bag_dir).get(topics.STATS.name, 0) > 0, READY_TIMEOUT_S,
+    rig.spin_until(lambda: committed_counts(bag_dir).get(topics.STATS.name, 0) > 0, READY_TIMEOUT_S,
                    "the recorder to record the simulator's /rig/stats")
     rig.call("/rig/resume", Trigger.Request())
     t0 = time.monotonic()
@@ -192,7 +192,7 @@ def _drain(rig: _Rig, bag_dir: Path, duration: float) -> None:
     per_chunk = (topics.PROBES.name, topics.CLOCK.name, topics.SPEED.name, topics.GROUND_TRUTH.name)
 
     def behind() -> bool:
-        counts = _bag_counts(bag_dir)
+        counts = committed_counts(bag_dir)
         return any(counts.get(t, 0) < chunks for t in per_chunk)
 
     deadline = time.monotonic() + DRAIN_TIMEOUT_S
@@ -225,10 +225,9 @@ def summarize_bag(bag_dir: Path) -> dict[str, Any]:
     from rotor_rig_msgs.msg import ConditionEvent, GroundTruth, ProbeBlock, SimStats, SpeedState
 
     from nodes import topics
+    from nodes.bag_io import rig_bag_files
 
-    files = sorted(bag_dir.glob("*.mcap"))
-    if not files:
-        raise RotorRigError(f"no MCAP file in {bag_dir}")
+    files = rig_bag_files(bag_dir)
     counts: dict[str, int] = {t.name: 0 for t in topics.RECORDED}
     first_idx: list[int] = []
     n_per: list[int] = []

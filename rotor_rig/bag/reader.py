@@ -25,7 +25,7 @@ from mcap.stream_reader import StreamReader
 from rotor_rig.bag.types import QosProfile
 from rotor_rig.errors import BagError
 
-__all__ = ["BagMessage", "BagStream", "BagTopic", "bag_files", "bag_topics", "parse_qos"]
+__all__ = ["BagMessage", "BagStream", "BagTopic", "bag_files", "bag_topics", "committed_counts", "parse_qos"]
 
 REORDER_WINDOW_NS = 2_000_000_000
 
@@ -199,3 +199,14 @@ def bag_topics(path: str | os.PathLike[str]) -> dict[str, BagTopic]:
             out.setdefault(ch.topic, BagTopic(ch.topic, schema.name if schema else "", ch.message_encoding,
                                               parse_qos(ch.metadata.get("offered_qos_profiles", ""))))
     return out
+
+
+def committed_counts(bag_dir: str | os.PathLike[str]) -> dict[str, int]:
+    """Messages per topic in a bag directory's ``metadata.yaml`` as last committed: what a live recorder has
+    stored so far (``{}`` while there is none, or while it is being replaced)."""
+    try:
+        info = yaml.safe_load((Path(bag_dir) / "metadata.yaml").read_text(encoding="utf-8"))
+        topics = info["rosbag2_bagfile_information"]["topics_with_message_count"]
+        return {t["topic_metadata"]["name"]: int(t["message_count"]) for t in topics}
+    except (OSError, KeyError, TypeError, ValueError, yaml.YAMLError):
+        return {}

@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from rotor_rig.bag import BagWriter, QosProfile
-from rotor_rig.bag.reader import BagStream, bag_files, bag_topics, parse_qos
+from rotor_rig.bag.reader import BagStream, bag_files, bag_topics, committed_counts, parse_qos
 from rotor_rig.errors import BagError
 
 
@@ -77,3 +77,12 @@ def test_bag_files_errors_name_the_path(tmp_path: Path) -> None:
     (tmp_path / "empty").mkdir()
     with pytest.raises(BagError, match="no .mcap"):
         bag_files(tmp_path / "empty")
+
+
+def test_committed_counts_read_metadata_yaml(tmp_path: Path) -> None:
+    assert committed_counts(tmp_path / "nothing") == {}
+    bag = tmp_path / "bag"
+    _write(bag, n=7)
+    assert committed_counts(bag) == {"/a": 7, "/b": 7}
+    (bag / "metadata.yaml").write_text("rosbag2_bagfile_information: [")  # caught mid-replace
+    assert committed_counts(bag) == {}

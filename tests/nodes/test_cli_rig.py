@@ -21,6 +21,9 @@ pytestmark = pytest.mark.ros
 pytest.importorskip("rclpy")
 pytest.importorskip("rotor_rig_msgs")
 
+from rotor_rig.bag.reader import committed_counts  # noqa: E402
+from tests.nodes._graph import stop  # noqa: E402
+
 PROFILE = "hold:2000:0.5,ramp:2600:1000,hold:2600:0.5"  # 1.6 s
 FS_HZ = 25_600.0
 
@@ -44,30 +47,11 @@ def _wait_for_line(path: Path, text: str, proc: subprocess.Popen, timeout_s: flo
         time.sleep(0.1)  # poll rate
 
 
-def _stop(proc: subprocess.Popen, timeout_s: float = 30.0) -> int:
-    if proc.poll() is None:
-        proc.send_signal(signal.SIGINT)
-        try:
-            proc.wait(timeout_s)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
-    return proc.returncode
-
-
 def _wait_for_bag(bag_dir: Path, proc: subprocess.Popen, timeout_s: float) -> None:
     """Until the bag's metadata.yaml (rewritten at each 1-s commit) counts probe blocks."""
-    import yaml
-
     deadline = time.monotonic() + timeout_s
     while True:
-        try:
-            info = yaml.safe_load((bag_dir / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
-            counts = {t["topic_metadata"]["name"]: t["message_count"]
-                      for t in info["topics_with_message_count"]}
-        except (OSError, KeyError, TypeError, yaml.YAMLError):
-            counts = {}
-        if counts.get("/rig/probes", 0) > 0:
+        if committed_counts(bag_dir).get("/rig/probes", 0) > 0:
             return
         assert proc.poll() is None, f"rotor-rig up exited with {proc.returncode}"
         assert time.monotonic() < deadline, f"no probe blocks in {bag_dir} after {timeout_s} s"
@@ -134,7 +118,7 @@ def test_up_and_cmd(ros_env, ros_domain_id, tmp_path) -> None:
         res = _run(ros_env, "cmd", "resume", *d)
         assert res.returncode == 0 and "resumed" in res.stdout, res
     finally:
-        code = _stop(up)
+        code = stop(up, 30.0)
     assert code == 130, log.read_text()[-3000:]
     msgs = _read_bag(tmp_path / "rig" / "bag")
     assert any(m.accepted and m.setpoint_rpm >= 0 for m in msgs["/rig/speed_status"])
@@ -162,7 +146,7 @@ def test_a_dying_node_stops_the_rig(ros_env, ros_domain_id, tmp_path) -> None:
         os.kill(pid, signal.SIGKILL)
         up.wait(30.0)
     finally:
-        _stop(up)
+        stop(up, 30.0)
     out = log.read_text()
     assert up.returncode == 1, out[-3000:]
     assert "rig_simulator was killed by SIGKILL" in out

@@ -17,6 +17,7 @@ from rclpy.serialization import deserialize_message  # noqa: E402
 from std_msgs.msg import String  # noqa: E402
 
 from nodes.player import message_class  # noqa: E402
+from rotor_rig.bag.reader import committed_counts  # noqa: E402
 from tests.nodes._graph import REPO, has_subscriber, spin_until, start, stop  # noqa: E402
 
 WIDGET_MSG = "string name\nfloat64 size\n"
@@ -106,18 +107,6 @@ def _messages(bag: Path) -> dict[str, list]:
     return out
 
 
-def _counts(bag: Path) -> dict[str, int]:
-    """Messages per topic in the bag's metadata.yaml (empty while it is being replaced)."""
-    import yaml
-
-    try:
-        info = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
-    except (OSError, KeyError, TypeError, yaml.YAMLError):
-        return {}
-    return {t["topic_metadata"]["name"]: t["message_count"] for t in info["topics_with_message_count"]
-            if t["message_count"]}
-
-
 def test_round_trip_record_play_record_gives_the_same_messages(ros_env, tmp_path) -> None:
     run = _rotor_rig(ros_env, "run", "--profile", "hold:2000:0.5,ramp:2300:1000,hold:2300:0.3", "--rtf", "2",
                      "--out", str(tmp_path / "run"), timeout=180.0)
@@ -141,7 +130,10 @@ def test_round_trip_record_play_record_gives_the_same_messages(ros_env, tmp_path
         # The recorder drains its queues (a loaded host: seconds); it commits every second.
         want = {t: len(m) for t, m in first.items()}
         deadline = time.monotonic() + 60.0
-        while _counts(second_bag) != want and time.monotonic() < deadline:
+        def stored() -> dict[str, int]:
+            return {t: n for t, n in committed_counts(second_bag).items() if n}
+
+        while stored() != want and time.monotonic() < deadline:
             time.sleep(0.5)
     finally:
         assert stop(recorder) == 0, (tmp_path / "recorder.log").read_text()[-2000:]
