@@ -2,9 +2,9 @@
 
 The speed comes from the speed-command node as `SpeedTrajectory` messages: the node starts (and restarts
 after /rig/reset) on an initial trajectory (start_s = 0) and splices each later one in at its start_s, or,
-when it arrives after the integrator passed start_s, at the integrator's time (counted in
-SimStats.late_trajectories). So the simulated speed depends on the trajectories alone, not on when they
-arrive.
+when it arrives after the integrator passed start_s, from the first sample instant after the integrator's
+time (`Simulator.earliest_change_s`; counted in SimStats.late_trajectories). So the simulated speed
+depends on the trajectories alone, not on when they arrive.
 
 Model parameters are ROS parameters named ``section.key`` (e.g. ``rub.clearance``) with the preset's values
 as defaults; ``config_file`` and ``overrides`` (``section.key=value`` strings, as ``--set``) apply too, in the
@@ -206,8 +206,10 @@ class SimulatorNode(Node):
             self._anchor()
             self.get_logger().info(f"started on trajectory {msg.sequence} at {msg.speed_rpm[0]:g} rpm")
             return
+        # On time when its start is still ahead of the integrator; else from the first instant after it that
+        # keeps the run reproducible from the recorded applied time.
         t_int = self.sim.integrator_t_s
-        t_apply = max(msg.start_s, t_int)
+        t_apply = msg.start_s if msg.start_s > t_int else self.sim.earliest_change_s
         if t_apply > msg.start_s:
             self.late_traj += 1
             late = t_apply - msg.start_s

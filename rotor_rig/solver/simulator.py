@@ -8,6 +8,7 @@ samples, and the state can be snapshotted and restored exactly.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -255,6 +256,18 @@ class Simulator:
     def integrator_t_s(self) -> float:
         """Time the integrator has reached (s): at or up to one step past the last output sample."""
         return float(self._ts[kn.TS_T])
+
+    @property
+    def earliest_change_s(self) -> float:
+        """The earliest time from which a new profile (`update_profile`) may change the speed and the run
+        stay bit-identical to one that had the new profile from the start: the first output sample instant
+        after the integrator's time. A knot exactly at the integrator's time would differ in the step before
+        it (see `update_profile`)."""
+        t_int = self.integrator_t_s
+        k = math.floor(t_int * self.fs_hz) + 1
+        while k / self.fs_hz <= t_int:  # rounding of t_int * fs
+            k += 1
+        return k / self.fs_hz
 
     @property
     def phase_rad(self) -> float:

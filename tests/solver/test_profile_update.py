@@ -69,6 +69,24 @@ def test_switch_exactly_at_integrator_time(reduced) -> None:
     np.testing.assert_allclose(live_q, one.q, rtol=0, atol=1e-3 * np.abs(one.q).max())
 
 
+def test_late_trajectory_at_earliest_change_equals_one_go(reduced) -> None:
+    # A trajectory planned for 0.05 s arrives when the integrator is past 0.1 s: the simulator node splices
+    # it in from `earliest_change_s`, the first sample instant after the integrator. That run is the one-go
+    # run of the spliced profile, bit for bit, so a recording reproduces from its recorded applied time.
+    live = Simulator(reduced, SpeedProfile.constant(4000.0))
+    first = live.advance(0.1)
+    t_apply = live.earliest_change_s
+    assert integrator_time(live) < t_apply <= integrator_time(live) + 1 / live.fs_hz
+    assert (t_apply * live.fs_hz).is_integer()
+    prof = live.profile.spliced(t_apply, [0.05, 0.55], [4000.0, 3000.0])
+    live.update_profile(prof)
+    second = live.advance(0.7)
+    one = Simulator(reduced, prof).advance(0.8)
+    for f in FIELDS:
+        np.testing.assert_array_equal(np.concatenate([getattr(first, f), getattr(second, f)]),
+                                      getattr(one, f), err_msg=f)
+
+
 def test_discontinuous_profile_rejected(reduced) -> None:
     sim = Simulator(reduced, SpeedProfile.constant(4000.0))
     sim.advance(0.05)

@@ -9,6 +9,6 @@ uint64 chunks                    # chunks simulated
 uint64 late_chunks               # chunks finished after their wall-clock deadline
 float64 sim_time_s               # simulation time [s]
 uint64 solver_steps              # integrator steps taken
-uint64 late_trajectories         # trajectories received after their start_s, applied from the integrator's time
+uint64 late_trajectories         # trajectories received after their start_s, applied from the next sample instant
 bool paused                      # true while paused (service /rig/pause) or waiting for the initial trajectory
 string error                     # why the simulation stopped (a divergence, say); "" while it runs
