@@ -1,16 +1,18 @@
-"""``python -m bench [solver|sweep|rig|diagnostics|view] [flags]``: run the benchmarks, print their figures.
+"""``python -m bench [solver|sweep|rig|diagnostics|view|soak] [flags]``: run the benchmarks, print figures.
 
-Without a name both run, the solver's first; flags such as ``--quick`` and ``--json`` go to each.
+Without a name all but the soak run (it takes an hour by default), the solver's first; flags such as
+``--quick`` and ``--json`` go to each.
 """
 
 from __future__ import annotations
 
 import sys
 
-from . import diagnostics, rig_realtime, solver_rtf, sweep_speed, view_convert
+from . import diagnostics, rig_realtime, soak, solver_rtf, sweep_speed, view_convert
 
 BENCHMARKS = {"solver": solver_rtf.main, "sweep": sweep_speed.main, "rig": rig_realtime.main,
-              "diagnostics": diagnostics.main, "view": view_convert.main}
+              "diagnostics": diagnostics.main, "view": view_convert.main, "soak": soak.main}
+NOT_BY_DEFAULT = ("soak",)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -19,6 +21,8 @@ def main(argv: list[str] | None = None) -> int:
         return BENCHMARKS[args[0]](args[1:])
     code = 0
     for name, bench in BENCHMARKS.items():
+        if name in NOT_BY_DEFAULT:
+            continue
         print(f"== {name} ==", flush=True)
         code = bench(args) or code
     return code
