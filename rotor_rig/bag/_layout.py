@@ -36,7 +36,12 @@ def write_all(f: object, data: bytes | bytearray) -> None:
 
 
 def bag_info(
-    file_name: str, topics: list[dict[str, object]], start_ns: int, end_ns: int, count: int
+    file_name: str,
+    topics: list[dict[str, object]],
+    start_ns: int,
+    end_ns: int,
+    count: int,
+    custom_data: dict[str, str] | None = None,
 ) -> dict[str, object]:
     """The ``rosbag2_bagfile_information`` mapping of metadata.yaml version 9, keys in Jazzy's order."""
     start = start_ns if count else 0
@@ -59,7 +64,7 @@ def bag_info(
                 "message_count": count,
             }
         ],
-        "custom_data": None,
+        "custom_data": dict(custom_data) if custom_data else None,
         "ros_distro": "jazzy",
     }
 
@@ -82,8 +87,12 @@ def summary_tail(
     chunk_indexes: bytes,
     statistics: Statistics,
     serialized_metadata: str,
+    metadata_indexes: bytes = b"",
 ) -> bytes:
-    """Bytes from the end of the data section to the end of the file: metadata, DataEnd, summary, footer."""
+    """Bytes from the end of the data section to the end of the file: metadata, DataEnd, summary, footer.
+
+    ``metadata_indexes`` are the MetadataIndex records of metadata records earlier in the data section.
+    """
     metadata = record(Metadata(name="rosbag2", metadata={"serialized_metadata": serialized_metadata}))
     # The data-section CRC is optional (0 = not computed); computing it would mean hashing every byte twice.
     data_end_record = record(DataEnd(data_section_crc=0))
@@ -94,7 +103,7 @@ def summary_tail(
         (Opcode.CHUNK_INDEX, chunk_indexes),
         (
             Opcode.METADATA_INDEX,
-            record(MetadataIndex(offset=data_end, length=len(metadata), name="rosbag2")),
+            metadata_indexes + record(MetadataIndex(offset=data_end, length=len(metadata), name="rosbag2")),
         ),
         (Opcode.STATISTICS, record(statistics)),
     ]

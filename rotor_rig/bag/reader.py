@@ -10,24 +10,32 @@ and our recorder write in receive order, a few ms apart at most).
 from __future__ import annotations
 
 import heapq
+import io
 import os
 import struct
+import zlib
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import yaml
+import zstandard
+from mcap.data_stream import ReadDataStream
 from mcap.exceptions import McapError
+from mcap.opcode import Opcode
 from mcap.reader import make_reader
-from mcap.records import Channel, Message, Schema
+from mcap.records import Channel, Chunk, Message, Schema
 from mcap.stream_reader import StreamReader
 
 from rotor_rig.bag.types import QosProfile
 from rotor_rig.errors import BagError
 
-__all__ = ["BagMessage", "BagStream", "BagTopic", "bag_files", "bag_topics", "committed_counts", "parse_qos"]
+__all__ = ["RECORDING_FORMS", "BagMessage", "BagStream", "BagTopic", "bag_files", "bag_topics",
+           "bag_time_range", "committed_counts", "locate_damage", "parse_qos", "resolve_bag"]
 
 REORDER_WINDOW_NS = 2_000_000_000
+_MAGIC = b"\x89MCAP0\r\n"
+_OPCODES = frozenset(int(o) for o in Opcode)
 
 _HISTORY = {0: "system_default", 1: "keep_last", 2: "keep_all", 3: "unknown"}
 _RELIABILITY = {0: "system_default", 1: "reliable", 2: "best_effort", 3: "unknown", 4: "best_available"}
@@ -53,13 +61,43 @@ class BagMessage:
     data: bytes
 
 
-def bag_files(path: str | os.PathLike[str]) -> list[Path]:
-    """The MCAP files of a bag directory (in ``metadata.yaml`` order, else sorted), or a lone ``.mcap``."""
+RECORDING_FORMS = "a run directory holding bag/, a bag directory or an .mcap file"
+
+
+def resolve_bag(path: str | os.PathLike[str]) -> Path:
+    """The recording a path names: a run directory (holding ``bag/``), a bag directory or an ``.mcap`` file.
+
+    Every command that reads a recording (``view``, ``play``, ``diagnose``, ``score``, ``info``) resolves its
+    argument here, so each takes all three forms.
+
+    Returns
+    -------
+    Path
+        The bag directory, or the ``.mcap`` file itself.
+
+    Raises
+    ------
+    BagError
+        Nothing there, or a directory with neither an MCAP file, a ``metadata.yaml`` nor a ``bag/`` in it.
+    """
     path = Path(path)
     if path.is_file():
-        return [path]
+        return path
     if not path.is_dir():
-        raise BagError(f"{path}: no such bag (a rosbag2 directory or an .mcap file)")
+        raise BagError(f"{path}: no such recording ({RECORDING_FORMS})")
+    if any(path.glob("*.mcap")) or (path / "metadata.yaml").is_file():
+        return path
+    if (path / "bag").is_dir():
+        return path / "bag"
+    raise BagError(f"{path}: no recording in it (expected {RECORDING_FORMS})")
+
+
+def bag_files(path: str | os.PathLike[str]) -> list[Path]:
+    """The MCAP files of a recording (:func:`resolve_bag`): a bag directory's, in ``metadata.yaml`` order
+    (else sorted), or a lone ``.mcap``."""
+    path = resolve_bag(path)
+    if path.is_file():
+        return [path]
     meta = path / "metadata.yaml"
     if meta.is_file():
         try:
@@ -73,6 +111,61 @@ def bag_files(path: str | os.PathLike[str]) -> list[Path]:
     if not files:
         raise BagError(f"{path}: no .mcap file in the bag directory")
     return files
+
+
+def locate_damage(path: str | os.PathLike[str]) -> str:
+    """Where and how an MCAP file stops being readable, in words: ``"cut short after byte N of M"`` (the
+    record starting at N runs past the end of the file) or ``"corrupt at byte N of M (<what>)"``.
+
+    A walk over the top-level records from the header: each record's length must fit in the file, its
+    opcode be one MCAP defines, and a chunk must decompress to its stated size and CRC.
+    """
+    data = Path(path).read_bytes()
+    size = len(data)
+    if size < len(_MAGIC) or data[: len(_MAGIC)] != _MAGIC:
+        return f"corrupt at byte 0 of {size} (no MCAP magic)"
+    pos = len(_MAGIC)
+    while pos < size:
+        if data[pos:] == _MAGIC[: size - pos] and size - pos == len(_MAGIC):
+            return f"no damage found in {size} bytes"  # the closing magic
+        if pos + 9 > size:
+            return f"cut short after byte {pos} of {size}"
+        opcode = data[pos]
+        (length,) = struct.unpack_from("<Q", data, pos + 1)
+        if opcode not in _OPCODES:
+            return f"corrupt at byte {pos} of {size} (no MCAP record has opcode {opcode:#04x})"
+        end = pos + 9 + length
+        if end > size:
+            if data.endswith(_MAGIC):  # a whole file whose record length is wrong: damage, not a cut
+                return f"corrupt at byte {pos} of {size} (a record length of {length} bytes)"
+            return f"cut short after byte {pos} of {size}"
+        if opcode == Opcode.CHUNK:
+            why = _chunk_damage(data[pos + 9 : end])
+            if why:
+                return f"corrupt at byte {pos} of {size} ({why})"
+        pos = end
+    return f"cut short after byte {pos} of {size} (no footer)"
+
+
+def _chunk_damage(body: bytes) -> str:
+    """Why a chunk record's body does not check, or ``""``."""
+    try:
+        chunk = Chunk.read(ReadDataStream(io.BytesIO(body)))
+        if chunk.compression == "zstd":
+            raw = zstandard.ZstdDecompressor().decompress(chunk.data, max_output_size=chunk.uncompressed_size)
+        elif chunk.compression == "lz4":
+            import lz4.frame
+
+            raw = lz4.frame.decompress(chunk.data)
+        else:
+            raw = chunk.data
+    except Exception as e:  # noqa: BLE001 - any failure to decode is the damage we describe
+        return f"a chunk that does not decompress: {' '.join(str(e).split()) or type(e).__name__}"
+    if len(raw) != chunk.uncompressed_size:
+        return "a chunk whose contents do not match its size"
+    if chunk.uncompressed_crc and zlib.crc32(raw) != chunk.uncompressed_crc:
+        return "a chunk whose contents fail their CRC"
+    return ""
 
 
 def parse_qos(text: str) -> tuple[QosProfile, ...]:
@@ -122,7 +215,8 @@ class BagStream:
     topics_seen : dict of str to BagTopic
         Channels met so far (all of them once iteration ended).
     error : str or None
-        ``"<file>: unreadable after byte N of M (<reason>)"`` when a file could not be read to its end.
+        When a file could not be read to its end, ``"<file>: cut short after byte N of M"`` or
+        ``"<file>: corrupt at byte N of M (<what>)"`` (`locate_damage`).
     """
 
     path: str | os.PathLike[str]
@@ -149,13 +243,11 @@ class BagStream:
         for path in bag_files(self.path):
             schemas: dict[int, Schema] = {}
             channels: dict[int, BagTopic] = {}
-            size = path.stat().st_size
             with path.open("rb") as f:
-                reader = StreamReader(f, skip_magic=False, emit_chunks=False)
-                good = 0  # end of the last record read whole (a chunk's messages come out after it)
+                # CRCs checked, so a damaged chunk stops the stream instead of yielding garbage.
+                reader = StreamReader(f, skip_magic=False, emit_chunks=False, validate_crcs=True)
                 try:
                     for record in reader.records:
-                        good = f.tell()
                         if isinstance(record, Schema):
                             schemas[record.id] = record
                         elif isinstance(record, Channel):
@@ -172,9 +264,11 @@ class BagStream:
                             if self.start_ns is not None and record.log_time < self.start_ns:
                                 continue
                             yield BagMessage(topic, record.log_time, record.publish_time, bytes(record.data))
-                except (McapError, EOFError, ValueError, OSError, KeyError, IndexError, struct.error) as e:
-                    reason = str(e) or type(e).__name__
-                    self.error = f"{path}: unreadable after byte {good} of {size} ({reason})"
+                except (McapError, EOFError, ValueError, OSError, KeyError, IndexError, struct.error,
+                        zstandard.ZstdError):
+                    # The reader's own message ("unknown (opcode 45) record has length ... exceeds limit")
+                    # names no place; a walk over the records does.
+                    self.error = f"{path}: {locate_damage(path)}"
                     return
 
 
@@ -199,6 +293,25 @@ def bag_topics(path: str | os.PathLike[str]) -> dict[str, BagTopic]:
             out.setdefault(ch.topic, BagTopic(ch.topic, schema.name if schema else "", ch.message_encoding,
                                               parse_qos(ch.metadata.get("offered_qos_profiles", ""))))
     return out
+
+
+def bag_time_range(path: str | os.PathLike[str]) -> tuple[int, int] | None:
+    """(first, last) log time (ns) over the recording's files, from their summaries; None when a file has
+    none (cut short) or the bag holds no message."""
+    lo, hi = None, None
+    for file in bag_files(path):
+        try:
+            with file.open("rb") as f:
+                summary = make_reader(f).get_summary()
+        except (McapError, EOFError, ValueError, OSError, KeyError, IndexError, struct.error):
+            return None
+        if summary is None or summary.statistics is None:
+            return None
+        st = summary.statistics
+        if st.message_count:
+            lo = st.message_start_time if lo is None else min(lo, st.message_start_time)
+            hi = st.message_end_time if hi is None else max(hi, st.message_end_time)
+    return None if lo is None else (lo, hi)
 
 
 def committed_counts(bag_dir: str | os.PathLike[str]) -> dict[str, int]:

@@ -13,7 +13,17 @@ import yaml
 import zstandard
 from mcap.data_stream import ReadDataStream
 from mcap.opcode import Opcode
-from mcap.records import Channel, Chunk, ChunkIndex, Header, MessageIndex, Schema, Statistics
+from mcap.records import (
+    Channel,
+    Chunk,
+    ChunkIndex,
+    Header,
+    MessageIndex,
+    Metadata,
+    MetadataIndex,
+    Schema,
+    Statistics,
+)
 
 from rotor_rig.bag._layout import (
     MAGIC,
@@ -64,6 +74,7 @@ def recover_bag(path: str | os.PathLike[str]) -> int:
         mcap_path, bag_dir = candidates[0], path
     else:
         mcap_path, bag_dir = path, path.parent
+    custom_data = _custom_data(bag_dir / "metadata.yaml")
     with open(mcap_path, "r+b") as f:
         scan = _scan(f, mcap_path)
         f.truncate(scan.data_end)
@@ -97,7 +108,7 @@ def recover_bag(path: str | os.PathLike[str]) -> int:
                     "message_count": counts.get(cid, 0),
                 }
             )
-        info = bag_info(mcap_path.name, topics, start_ns, end_ns, total)
+        info = bag_info(mcap_path.name, topics, start_ns, end_ns, total, custom_data)
         tail = summary_tail(
             data_end,
             schemas=b"".join(record(s) for s in scan.schemas.values()),
@@ -108,17 +119,28 @@ def recover_bag(path: str | os.PathLike[str]) -> int:
                 schema_count=len(scan.schemas),
                 channel_count=len(scan.channels),
                 attachment_count=0,
-                metadata_count=1,
+                metadata_count=1 + len(scan.metadata),
                 chunk_count=len(scan.chunks),
                 message_start_time=start_ns if total else 0,
                 message_end_time=end_ns,
                 channel_message_counts={k: v for k, v in counts.items() if v},
             ),
             serialized_metadata=dump_yaml(info),
+            metadata_indexes=b"".join(record(m) for m in scan.metadata),
         )
         write_all(f, tail)
     write_metadata_yaml(bag_dir, info)
     return total
+
+
+def _custom_data(meta: Path) -> dict[str, str] | None:
+    """The custom_data of the metadata.yaml being replaced (the machine record), if readable."""
+    try:
+        info = yaml.safe_load(meta.read_text(encoding="utf-8"))["rosbag2_bagfile_information"]
+        custom = info.get("custom_data") or None
+        return {str(k): str(v) for k, v in custom.items()} if custom else None
+    except (OSError, KeyError, TypeError, AttributeError, yaml.YAMLError):
+        return None
 
 
 @dataclass
@@ -134,6 +156,7 @@ class _Scan:
     channels: dict[int, Channel]
     chunks: list[_ScannedChunk]
     rebuilt_indexes: bytes
+    metadata: list[MetadataIndex] = field(default_factory=list)  # records other than the closing rosbag2
 
 
 @dataclass
@@ -175,9 +198,10 @@ class _ChunkInProgress:
 def _scan(f: BinaryIO, name: Path) -> _Scan:
     """Walk the data section of an MCAP file and keep the records that are whole (see recover_bag).
 
-    Kept: Schema, Channel, Chunk (when it decompresses and its CRC matches) and the Message Index records
-    after a chunk. The scan stops at the first record cut short, at DataEnd or a Metadata record (the
-    writer puts one only in front of DataEnd), or at anything else the writer never writes.
+    Kept: Schema, Channel, Chunk (when it decompresses and its CRC matches), the Message Index records
+    after a chunk, and Metadata records other than ``rosbag2`` (the writer's own, after the header). The
+    scan stops at the first record cut short, at DataEnd or the ``rosbag2`` Metadata record (the writer
+    puts it only in front of DataEnd), or at anything else the writer never writes.
     """
     data = memoryview(f.read())
     size = len(data)
@@ -191,6 +215,7 @@ def _scan(f: BinaryIO, name: Path) -> _Scan:
     schemas: dict[int, Schema] = {}
     channels: dict[int, Channel] = {}
     chunks: list[_ScannedChunk] = []
+    metadata: list[MetadataIndex] = []
     current: _ChunkInProgress | None = None
     while pos + 9 <= size:
         opcode = data[pos]
@@ -207,7 +232,7 @@ def _scan(f: BinaryIO, name: Path) -> _Scan:
             scanned, rebuilt = current.settle()
             chunks.append(scanned)
             if rebuilt:  # rebuilt indexes must sit right after their chunk; nothing later can be kept
-                return _Scan(current.offset + current.length, schemas, channels, chunks, rebuilt)
+                return _Scan(current.offset + current.length, schemas, channels, chunks, rebuilt, metadata)
             good_end, current = scanned.index.chunk_start_offset + scanned.index.chunk_length, None
             good_end += scanned.index.message_index_length
         body = ReadDataStream(_Bytes(data[pos + 9 : end]))
@@ -218,6 +243,11 @@ def _scan(f: BinaryIO, name: Path) -> _Scan:
             elif opcode == Opcode.CHANNEL:
                 channel = Channel.read(body)
                 channels[channel.id] = channel
+            elif opcode == Opcode.METADATA:
+                meta = Metadata.read(body)
+                if meta.name == "rosbag2":
+                    break
+                metadata.append(MetadataIndex(offset=pos, length=end - pos, name=meta.name))
             elif opcode == Opcode.CHUNK:
                 chunk = Chunk.read(body)
                 counts, entries = _chunk_messages(chunk)
@@ -234,7 +264,7 @@ def _scan(f: BinaryIO, name: Path) -> _Scan:
         scanned, rebuilt = current.settle()
         chunks.append(scanned)
         good_end = current.offset + current.length + (0 if rebuilt else scanned.index.message_index_length)
-    return _Scan(good_end, schemas, channels, chunks, rebuilt)
+    return _Scan(good_end, schemas, channels, chunks, rebuilt, metadata)
 
 
 class _Bytes:

@@ -8,7 +8,7 @@ import threading
 import time
 import weakref
 import zlib
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import TracebackType
@@ -16,7 +16,17 @@ from typing import Literal, Self
 
 import zstandard
 from mcap.opcode import Opcode
-from mcap.records import Channel, Chunk, ChunkIndex, Header, MessageIndex, Schema, Statistics
+from mcap.records import (
+    Channel,
+    Chunk,
+    ChunkIndex,
+    Header,
+    MessageIndex,
+    Metadata,
+    MetadataIndex,
+    Schema,
+    Statistics,
+)
 
 from rotor_rig import __version__
 from rotor_rig.bag._layout import (
@@ -101,11 +111,18 @@ class BagWriter:
     max_backwards_s : float, optional
         Reject a log time more than this earlier than the latest one written. ``None`` (default) accepts
         any order, which MCAP permits (readers sort by log time).
+    metadata : mapping of str to mapping of str to str, optional
+        MCAP metadata records (name -> ``str -> str`` map) written after the header, e.g. the rig's
+        ``rotor_rig_config`` (`rotor_rig.bag.rig.machine_record`), indexed in the summary.
+    custom_data : mapping of str to str, optional
+        rosbag2's ``custom_data`` of ``metadata.yaml`` (version 9).
 
     Raises
     ------
     BagError
-        ``path`` is a file or a non-empty directory, or ``flush_interval_s`` / ``chunk_size`` are not > 0.
+        ``path`` is a file or a non-empty directory, ``flush_interval_s`` / ``chunk_size`` are not > 0, or
+        ``metadata`` / ``custom_data`` are not string maps (or a record is named ``rosbag2``, which the
+        writer keeps for itself).
 
     Examples
     --------
@@ -132,8 +149,15 @@ class BagWriter:
         fsync: bool = False,
         max_interim_index_bytes: int = 1 << 20,
         max_backwards_s: float | None = None,
+        metadata: Mapping[str, Mapping[str, str]] | None = None,
+        custom_data: Mapping[str, str] | None = None,
     ) -> None:
         self.path = Path(path)
+        records = {name: _string_map(f"metadata[{name!r}]", m) for name, m in _items("metadata", metadata)}
+        if "rosbag2" in records or not all(isinstance(n, str) and n for n in records):
+            names = sorted(map(repr, records))
+            raise BagError(f"metadata names {names}: expected non-empty strings other than 'rosbag2'")
+        self.custom_data = _string_map("custom_data", custom_data or {})
         if not flush_interval_s > 0:
             raise BagError(f"flush_interval_s = {flush_interval_s!r}: expected a number > 0 (s)")
         if not chunk_size > 0:
@@ -182,6 +206,13 @@ class BagWriter:
         )
         self._file = open(self.mcap_path, "xb", buffering=0)  # noqa: SIM115 - closed by close()
         header = MAGIC + record(Header(profile="ros2", library=f"rotor_rig {__version__}"))
+        # The metadata records sit in the data section, before any message, and so survive every commit.
+        self._metadata_indexes = bytearray()
+        for name, values in records.items():
+            rec = record(Metadata(name=name, metadata=values))
+            self._metadata_indexes += record(MetadataIndex(offset=len(header), length=len(rec), name=name))
+            header += rec
+        self._metadata_count = 1 + len(records)
         write_all(self._file, header)
         self._data_end = len(header)
         self._commit()
@@ -496,13 +527,14 @@ class BagWriter:
                 schema_count=len(self._schema_ids),
                 channel_count=len(self._topics),
                 attachment_count=0,
-                metadata_count=1,
+                metadata_count=self._metadata_count,
                 chunk_count=chunk_count,
                 message_start_time=self._start_ns if self._message_count else 0,
                 message_end_time=self._end_ns,
                 channel_message_counts={t.channel_id: t.count for t in self._by_id.values() if t.count},
             ),
             serialized_metadata=dump_yaml(info),
+            metadata_indexes=bytes(self._metadata_indexes),
         )
         # Truncate first: a write cut short then leaves a file without a footer (which recover_bag repairs),
         # never a stale footer pointing into new data.
@@ -531,7 +563,8 @@ class BagWriter:
             }
             for t in self._by_id.values()
         ]
-        return bag_info(self.mcap_path.name, topics, self._start_ns, self._end_ns, self._message_count)
+        return bag_info(self.mcap_path.name, topics, self._start_ns, self._end_ns, self._message_count,
+                        self.custom_data)
 
     def __del__(self) -> None:
         # A writer dropped without close() (no `with`) still leaves a complete bag.
@@ -540,6 +573,23 @@ class BagWriter:
                 self.close()
             except Exception:  # noqa: S110 - nothing sensible to do in a finaliser
                 pass
+
+
+def _items(what: str, m: object) -> list[tuple[object, object]]:
+    if m is None:
+        return []
+    if not isinstance(m, Mapping):
+        raise BagError(f"{what} = {m!r}: expected a mapping")
+    return list(m.items())
+
+
+def _string_map(what: str, m: object) -> dict[str, str]:
+    """``m`` as a dict of str to str (BagError otherwise): what MCAP metadata and custom_data hold."""
+    items = _items(what, m)
+    bad = [k for k, v in items if not isinstance(k, str) or not isinstance(v, str)]
+    if bad:
+        raise BagError(f"{what}: keys and values must be strings (not at {bad[:3]!r})")
+    return dict(items)  # type: ignore[arg-type]
 
 
 def _flush_loop(ref: weakref.ReferenceType[BagWriter], stop: threading.Event) -> None:

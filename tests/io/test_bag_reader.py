@@ -54,7 +54,7 @@ def test_a_cut_bag_yields_what_came_before_and_says_where_it_stopped(tmp_path: P
     cut.write_bytes(data[: len(data) // 2])
     stream = BagStream(cut)
     msgs = list(stream)
-    assert stream.error is not None and "unreadable after byte" in stream.error and str(cut) in stream.error
+    assert stream.error is not None and "cut short after byte" in stream.error and str(cut) in stream.error
     assert 0 < len(msgs) < 4000
     assert set(bag_topics(cut)) == {"/a", "/b"}  # no summary: found by a scan
 
@@ -72,9 +72,12 @@ def test_parse_qos_reads_names_and_the_integers_of_older_writers() -> None:
 
 
 def test_bag_files_errors_name_the_path(tmp_path: Path) -> None:
-    with pytest.raises(BagError, match="no such bag"):
+    with pytest.raises(BagError, match="missing: no such recording"):
         bag_files(tmp_path / "missing")
     (tmp_path / "empty").mkdir()
+    with pytest.raises(BagError, match="empty: no recording in it"):
+        bag_files(tmp_path / "empty")
+    (tmp_path / "empty" / "metadata.yaml").write_text("")
     with pytest.raises(BagError, match="no .mcap"):
         bag_files(tmp_path / "empty")
 
