@@ -129,11 +129,16 @@ def ground_truth_msg(t_s: float, rub_node: int, rub: RubState, bearing_nodes: tu
 
 
 def sim_stats_msg(stamp: Time, rtf: float, target_rtf: float, chunks: int, late: int, sim_t_s: float,
-                  steps: int, late_trajectories: int = 0, paused: bool = False, error: str = "") -> SimStats:
+                  steps: int, late_trajectories: int = 0, paused: bool = False, error: str = "",
+                  wall_stamp: Time | None = None, resets: int = 0) -> SimStats:
+    """``stamp``: the simulation time of the report (its sim_t_s); ``wall_stamp``: the wall-clock time."""
     msg = SimStats(real_time_factor=float(rtf), target_real_time_factor=float(target_rtf), chunks=int(chunks),
                    late_chunks=int(late), sim_time_s=float(sim_t_s), solver_steps=int(steps),
-                   late_trajectories=int(late_trajectories), paused=bool(paused), error=error)
+                   late_trajectories=int(late_trajectories), paused=bool(paused), error=error,
+                   resets=int(resets))
     msg.header.stamp = stamp
+    if wall_stamp is not None:
+        msg.wall_stamp = wall_stamp
     return msg
 
 

@@ -94,9 +94,35 @@ class SimulatorNode(Node):
         self.create_service(StepChunks, "/rig/step_chunks", self._on_step_chunks)
         self.create_service(Reset, "/rig/reset", self._on_reset)
 
+        self.resets = 0  # /rig/reset calls served, reported in SimStats
+        self.timer = self.create_timer(_timer_period_ns(self.chunk_s, self.rtf) * 1e-9, self._tick,
+                                       autostart=False)
         self._restart()
-        self.timer = self.create_timer(_timer_period_ns(self.chunk_s, self.rtf) * 1e-9, self._tick)
         self.create_timer(stats_period_s, self._publish_stats)
+
+    # -- the pacing timer ------------------------------------------------------------------------------------
+    @property
+    def paused(self) -> bool:
+        """Paused (/rig/pause, start_paused, stop_at_s reached, or stopped on an error)."""
+        return self._paused
+
+    @paused.setter
+    def paused(self, value: bool) -> None:
+        self._paused = bool(value)
+        self._arm()
+
+    def _arm(self) -> None:
+        """Run the pacing timer only while there is work: paused, stopped or waiting for the initial
+        trajectory, a timer still firing every chunk_s/rtf/4 (at rtf 0 a period of 0: a busy loop) would burn
+        a core for nothing."""
+        timer = getattr(self, "timer", None)
+        if timer is None:
+            return  # before the timer exists (the start_paused parameter)
+        idle = self._paused or getattr(self, "sim", None) is None
+        if idle and not timer.is_canceled():
+            timer.cancel()
+        elif not idle and timer.is_canceled():
+            timer.reset()
 
     # -- configuration ---------------------------------------------------------------------------------------
     def _declare_model_parameters(self) -> dict[str, object]:
@@ -177,6 +203,7 @@ class SimulatorNode(Node):
         self.t_published = 0.0
         self._mode_msg, self._applied_s = None, 0.0  # the trajectory in force and when it took effect
         self._anchor()
+        self._arm()
         self.pub[topics.CLOCK.name].publish(convert.clock_msg(0.0))
 
     def _anchor(self) -> None:
@@ -190,6 +217,7 @@ class SimulatorNode(Node):
         self._anchor()
         self.timer.timer_period_ns = _timer_period_ns(self.chunk_s, rtf)
         self.timer.reset()
+        self._arm()  # reset() re-armed it: cancel again if idle
 
     def _on_trajectory(self, msg) -> None:
         if self.sim is None:
@@ -199,11 +227,15 @@ class SimulatorNode(Node):
             try:
                 self.sim = Simulator(self.reduced, profile)
             except RotorRigError as e:
-                self.get_logger().error(f"initial trajectory rejected: {e}")
+                self.error = f"simulation stopped at t = 0.0000 s: initial trajectory rejected: {e}"
+                self.get_logger().error(self.error)
+                self._publish_stats()  # at once: a caller waiting on the start (rotor-rig cmd reset-sim)
                 return
+            self.error = ""
             self._mode_msg, self._applied_s = msg, 0.0
             self._fill()
             self._anchor()
+            self._arm()
             self.get_logger().info(f"started on trajectory {msg.sequence} at {msg.speed_rpm[0]:g} rpm")
             return
         # On time when its start is still ahead of the integrator; else from the first instant after it that
@@ -304,6 +336,7 @@ class SimulatorNode(Node):
             self.error = f"simulation stopped at t = {self.sim.t_s:.4f} s: {e}"
             self.get_logger().error(self.error)
             self.paused = True
+            self._publish_stats()  # at once, not at the next stats period: supervisors report it
             return False
 
     def _compute(self) -> list:
@@ -366,7 +399,8 @@ class SimulatorNode(Node):
             for i in range(n):  # chunks computed ahead before the pause go first
                 if not self._ready and not self._compute_or_stop():
                     response.success = False
-                    response.message = f"stopped after {i} of {n} chunks (see the log)"
+                    why = self.error or f"stop_at_s = {self.stop_at_s:g} s reached"
+                    response.message = f"stopped after {i} of {n} chunks: {why}"
                     return response
                 self._publish_next(count_late=False)
             response.success, response.message = True, f"stepped {n} chunks to t = {self.t_published:.4f} s"
@@ -380,7 +414,9 @@ class SimulatorNode(Node):
             response.success, response.message = False, str(e)
             return response
         self.cfg, self.reduced = cfg, reduced
+        self.resets += 1
         self._restart()
+        self._publish_stats()  # the first report of the new run: SimStats.resets tells callers it is done
         response.success = True
         response.message = f"reset with {list(request.overrides)}; waiting for the initial trajectory"
         self.get_logger().info(response.message)
@@ -391,9 +427,11 @@ class SimulatorNode(Node):
         wall0, sim0 = self._stats_mark
         self._stats_mark = (now, t_sim)
         rtf = (t_sim - sim0) / (now - wall0) if now > wall0 else 0.0
-        msg = convert.sim_stats_msg(self.get_clock().now().to_msg(), rtf, self.rtf, self.chunks, self.late,
-                                    t_sim, self.sim.stats.steps if self.sim else 0, self.late_traj,
-                                    self.paused or self.sim is None or bool(self.awaited), self.error)
+        # Stamped with the simulation time it reports, like every other rig topic; the wall time is a field.
+        msg = convert.sim_stats_msg(convert.time_msg(convert.s_to_ns(t_sim)), rtf, self.rtf, self.chunks,
+                                    self.late, t_sim, self.sim.stats.steps if self.sim else 0, self.late_traj,
+                                    self.paused or self.sim is None or bool(self.awaited), self.error,
+                                    wall_stamp=self.get_clock().now().to_msg(), resets=self.resets)
         self.pub[topics.STATS.name].publish(msg)
 
 

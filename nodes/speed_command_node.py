@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 import sys
+from pathlib import Path
 
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -21,13 +22,21 @@ from nodes import convert, topics
 from nodes.spin import run_node
 from rotor_rig.config import load_config
 from rotor_rig.errors import ConfigError
-from rotor_rig.speed import Hold, parse_segments
-from rotor_rig.speed_command import CommandResult, SpeedCommand, SpeedCommander, SpeedLimits
+from rotor_rig.speed import Hold
+from rotor_rig.speed_command import (
+    CommandResult,
+    SpeedCommand,
+    SpeedCommander,
+    SpeedLimits,
+    excerpt,
+    parse_profile,
+)
 
 
 class SpeedCommandNode(Node):
     """Parameters: ``config_file``, ``overrides`` (for the rig's speed limits), ``start_rpm`` or ``profile``
-    (the initial trajectory), ``default_rate_rpm_per_s``, ``max_rate_rpm_per_s``, ``lead_s``."""
+    (the initial trajectory; or ``profile_file``, a file holding that text, for profiles too long for a
+    command line), ``default_rate_rpm_per_s``, ``max_rate_rpm_per_s``, ``lead_s``."""
 
     def __init__(self) -> None:
         super().__init__("rig_speed_command",
@@ -36,6 +45,14 @@ class SpeedCommandNode(Node):
         overrides = self.declare_parameter("overrides", Parameter.Type.STRING_ARRAY).value or []
         self.start_rpm = float(self.declare_parameter("start_rpm", 3000.0).value)
         self.profile_text = str(self.declare_parameter("profile", "").value)
+        profile_file = str(self.declare_parameter("profile_file", "").value)
+        if profile_file:
+            if self.profile_text:
+                raise ConfigError("profile_file", profile_file, "either profile or profile_file, not both")
+            try:
+                self.profile_text = Path(profile_file).read_text(encoding="utf-8").strip()
+            except OSError as e:
+                raise ConfigError("profile_file", profile_file, f"a readable file ({e.strerror})") from None
         self.default_rate = float(self.declare_parameter("default_rate_rpm_per_s", 500.0).value)
         max_rate = float(self.declare_parameter("max_rate_rpm_per_s", 2000.0).value)
         self.lead_s = float(self.declare_parameter("lead_s", 0.25).value)
@@ -46,7 +63,7 @@ class SpeedCommandNode(Node):
         if not (math.isfinite(self.default_rate) and 0 < self.default_rate <= self.limits.max_rate_rpm_per_s):
             raise ConfigError("default_rate_rpm_per_s", self.default_rate,
                               f"a ramp rate in (0, {self.limits.max_rate_rpm_per_s:g}] rpm/s")
-        parse_segments(self.profile_text) if self.profile_text else None  # bad text: exit 2 with the reason
+        parse_profile(self.profile_text) if self.profile_text else None  # bad text: exit 2 with the reason
         self.pub_traj = self.create_publisher(topics.SPEED_TRAJECTORY.msgtype, topics.SPEED_TRAJECTORY.name,
                                               topics.SPEED_TRAJECTORY.qos)
         self.pub_status = self.create_publisher(topics.SPEED_STATUS.msgtype, topics.SPEED_STATUS.name,
@@ -62,17 +79,18 @@ class SpeedCommandNode(Node):
         The run starts at the profile's first speed: a leading hold's, else (a leading ramp) ``start_rpm``.
         """
         text = self.profile_text
-        first = parse_segments(text)[0] if text else None
+        first = parse_profile(text)[0] if text else None
         start = first.speed_rpm if isinstance(first, Hold) else self.start_rpm
         lim = self.limits
         if not (math.isfinite(start) and lim.min_rpm <= start <= lim.max_rpm):
             raise ConfigError("start_rpm" if first is None or not isinstance(first, Hold) else "profile",
-                              text or start, f"a start speed in [{lim.min_rpm:g}, {lim.max_rpm:g}] rpm")
+                              excerpt(text) or start,
+                              f"a start speed in [{lim.min_rpm:g}, {lim.max_rpm:g}] rpm")
         self.commander = SpeedCommander(lim, start, 0.0)
         if text:
             result = self.commander.apply(SpeedCommand("profile", profile=text), 0.0)
             if not result.accepted:
-                raise ConfigError("profile", text, result.reason)
+                raise ConfigError("profile", excerpt(text), result.reason)
         self.sequence = 0
         self.t_clock = 0.0
         self._active: tuple[int, str] | None = None

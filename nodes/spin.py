@@ -4,11 +4,21 @@ Bad configuration (a `RotorRigError`, `ValueError` or rclpy `ParameterException`
 wrong type, from the node's constructor or callbacks) exits with
 code 2 and one line naming what is wrong; a shutdown or SIGINT exits 0 after the node's ``close()`` (if it
 has one) and ``destroy_node()``.
+
+A node started by `nodes.supervisor.Supervisor` (``ROTOR_RIG_SUPERVISOR_PID`` in its environment) ends when
+the supervisor does, however it ends: the kernel sends it SIGTERM when its parent dies
+(``PR_SET_PDEATHSIG``), which rclpy's handler turns into the same clean stop as SIGINT. Where prctl is not
+available a thread polls the parent pid instead.
 """
 
 from __future__ import annotations
 
+import ctypes
+import os
+import signal
 import sys
+import threading
+import time
 from collections.abc import Callable, Sequence
 
 import rclpy
@@ -17,11 +27,49 @@ from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 
+from nodes.supervisor import SUPERVISOR_PID_ENV
 from rotor_rig.errors import RotorRigError
+
+PR_SET_PDEATHSIG = 1  # <linux/prctl.h>
+PARENT_POLL_S = 0.5  # the fallback watch's poll period
+
+
+def die_with_parent(name: str) -> bool:
+    """End this process when the supervisor that started it dies; False if it is already gone.
+
+    The check of the parent pid comes after prctl: a supervisor that died between our fork and the prctl
+    call would otherwise never signal us (we would have been re-parented already).
+    """
+    text = os.environ.get(SUPERVISOR_PID_ENV, "")
+    if not text.isdigit():
+        return True  # not started by a supervisor (a test, a shell): nothing to follow
+    parent = int(text)
+    if not _set_pdeathsig(signal.SIGTERM):
+        threading.Thread(target=_watch_parent, args=(parent,), name="parent-watch", daemon=True).start()
+    if os.getppid() != parent:
+        print(f"{name}: the supervisor (pid {parent}) is gone: not starting", file=sys.stderr)
+        return False
+    return True
+
+
+def _set_pdeathsig(sig: int) -> bool:
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        return libc.prctl(PR_SET_PDEATHSIG, int(sig), 0, 0, 0) == 0
+    except (OSError, AttributeError):  # not Linux
+        return False
+
+
+def _watch_parent(parent: int) -> None:
+    while os.getppid() == parent:
+        time.sleep(PARENT_POLL_S)
+    os.kill(os.getpid(), signal.SIGTERM)
 
 
 def run_node(make_node: Callable[[], Node], name: str, args: Sequence[str] | None = None) -> int:
     """Create the node with ``make_node`` and spin it; return the process exit code."""
+    if not die_with_parent(name):
+        return 1
     rclpy.init(args=args)
     node = None
     try:

@@ -6,6 +6,12 @@ installed, so this works from any directory with the venv's python), its stdout 
 the supervisor alone, which then stops them in order: every node but the recorder first (SIGINT, then SIGKILL
 after a timeout), the recorder last so that it drains what the others sent and closes its bag.
 
+However the supervisor ends (``kill -9`` included), its nodes end with it: each child is told the
+supervisor's pid (``ROTOR_RIG_SUPERVISOR_PID``) and `nodes.spin.run_node` asks the kernel for a SIGTERM when
+its parent dies (``PR_SET_PDEATHSIG``), which it handles as a clean stop (the recorder closes its bag). The
+kernel ties that signal to the *thread* that started the child, so start the children from a thread that
+lives as long as the supervisor (the main thread, as the CLI does).
+
 Environment of the children: ``ROS_DOMAIN_ID`` from ``domain_id`` (else inherited), ``ROS_LOG_DIR`` set to
 ``<log_dir>/ros`` when unset.
 """
@@ -24,6 +30,8 @@ from typing import IO
 
 STOP_TIMEOUT_S = 10.0
 RECORDER = "rig_recorder"
+#: Environment variable naming the supervisor's pid, for `nodes.spin.run_node`'s parent-death check.
+SUPERVISOR_PID_ENV = "ROTOR_RIG_SUPERVISOR_PID"
 
 
 def ros_param(name: str, value: object) -> str:
@@ -104,6 +112,7 @@ class Supervisor:
             self.env["ROS_DOMAIN_ID"] = str(domain_id)
         if not self.env.get("ROS_LOG_DIR"):
             self.env["ROS_LOG_DIR"] = str(self.log_dir / "ros")
+        self.env[SUPERVISOR_PID_ENV] = str(os.getpid())
         self.children: list[Child] = []
 
     def start(self, name: str, module: str, params: Mapping[str, object] | Iterable[str] = ()) -> Child:

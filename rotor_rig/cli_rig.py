@@ -26,6 +26,7 @@ from typing import Any
 
 from .config import RigConfig
 from .errors import ConfigError, RotorRigError
+from .output_paths import check_output_dir, check_output_file
 
 # The main job: a run-up 1000 -> 8000 rpm at 500 rpm/s with a 10-s dwell at the reference point 5200 rpm.
 DEFAULT_RUN_PROFILE = "hold:1000:2,ramp:5200:500,hold:5200:10,ramp:8000:500,hold:8000:2"
@@ -46,7 +47,7 @@ MODULES = {SIMULATOR: "nodes.simulator_node", SPEED: "nodes.speed_command_node",
            RECORDER: "nodes.recorder_node", DIAGNOSTICS: "nodes.diagnostics_node",
            VIEWER: "nodes.viewer_node"}
 DEFAULT_VIEW_PORT = 9090
-EXIT_OK, EXIT_ERROR, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
+EXIT_OK, EXIT_ERROR, EXIT_USAGE, EXIT_DIVERGED, EXIT_INTERRUPTED = 0, 1, 2, 3, 130  # as rotor_rig.cli
 
 
 class _TerminatedError(Exception):
@@ -146,46 +147,84 @@ def _check_domain(domain: int | None) -> None:
         raise ConfigError("--domain-id", domain, "a ROS domain id in [0, 232] (1..101 are safe on Linux)")
 
 
+PROFILE_HELP = "'default', segment text such as hold:2500:20,ramp:6000:1000, or a file of segments"
+MAX_PATH_CHARS = 4096  # PATH_MAX: longer text is never a file name
+
+
 def profile_text(arg: str) -> str:
-    """``default``, a file of segments (one per line or comma-separated, ``#`` comments) or segment text."""
+    """``default``, a file of segments (one per line or comma-separated, ``#`` comments) or segment text.
+
+    Text that names an existing file is read as one; other text holding ``:`` or ``,`` is segment text
+    (checked by `check_profile`); anything else is refused here, naming ``--profile`` and what is wrong.
+    """
+    from .speed_command import excerpt
+
     if arg == "default":
         return DEFAULT_RUN_PROFILE
+    if not arg.strip():
+        raise ConfigError("--profile", arg, f"empty: {PROFILE_HELP}")
     path = Path(arg)
-    if ":" not in arg or path.is_file():
+    if _is_file(path, arg):
         try:
             raw = path.read_text(encoding="utf-8")
-        except OSError as e:
-            raise ConfigError("--profile", arg, f"'default', segment text or a readable file ({e.strerror})"
-                              ) from None
+        except (OSError, UnicodeDecodeError) as e:
+            why = e.strerror if isinstance(e, OSError) else "not UTF-8 text"
+            raise ConfigError("--profile", arg, f"a readable file of segments ({why})") from None
         parts = []
         for line in raw.splitlines():
             line = line.split("#", 1)[0]
             parts += [p.strip() for p in line.split(",") if p.strip()]
         if not parts:
-            raise ConfigError("--profile", arg, "a file with at least one segment, e.g. hold:2500:20")
+            raise ConfigError("--profile", arg, "a file with at least one segment, e.g. hold:2500:20 (it has "
+                                                "none)")
         return ",".join(parts)
-    return arg
+    if ":" in arg or "," in arg:
+        return arg
+    if len(arg) <= MAX_PATH_CHARS and path.is_dir():
+        raise ConfigError("--profile", arg, f"a file, not a directory: {PROFILE_HELP}")
+    raise ConfigError("--profile", excerpt(arg), f"neither segment text nor an existing file: {PROFILE_HELP}")
+
+
+def _is_file(path: Path, arg: str) -> bool:
+    """Whether ``arg`` names an existing file; text too long for a path (ENAMETOOLONG) or with a NUL does
+    not."""
+    if len(arg) > MAX_PATH_CHARS:
+        return False
+    try:
+        return path.is_file()
+    except (OSError, ValueError):
+        return False
 
 
 def check_profile(text: str, cfg: RigConfig, start_rpm: float | None = None) -> float:
     """Check the profile as the speed node will (segments, the rig's speed and rate limits); return its
     duration (s)."""
-    from .speed import Hold, SpeedProfile, parse_segments
-    from .speed_command import SpeedCommand, SpeedCommander, SpeedLimits
+    from .speed import Hold, SpeedProfile
+    from .speed_command import SpeedCommand, SpeedCommander, SpeedLimits, excerpt, parse_profile
 
-    segments = parse_segments(text)
+    segments = parse_profile(text, "--profile")
     lim = SpeedLimits.from_config(cfg)
     first = segments[0]
     start = first.speed_rpm if isinstance(first, Hold) else start_rpm
     if start is None:
-        raise ConfigError("--profile", text, "a profile starting with a hold segment, e.g. hold:1000:2,...")
+        raise ConfigError("--profile", excerpt(text), "a profile starting with a hold segment, e.g. "
+                                                      "hold:1000:2,...")
     if not (math.isfinite(start) and lim.min_rpm <= start <= lim.max_rpm):
-        raise ConfigError("--profile", text, f"a start speed in [{lim.min_rpm:g}, {lim.max_rpm:g}] rpm "
-                                             "(solver.min_speed_rpm, solver.max_speed_rpm)")
+        raise ConfigError("--profile", excerpt(text), f"a start speed in [{lim.min_rpm:g}, {lim.max_rpm:g}] "
+                                                      "rpm (solver.min_speed_rpm, solver.max_speed_rpm)")
     result = SpeedCommander(lim, start, 0.0).apply(SpeedCommand("profile", profile=text), 0.0)
     if not result.accepted:
-        raise ConfigError("--profile", text, result.reason)
+        raise ConfigError("--profile", excerpt(text), result.reason)
     return SpeedProfile.from_segments(segments, start_rpm=start).duration_s
+
+
+def write_profile(run_dir: Path, text: str) -> str:
+    """Write the profile to ``run_dir/profile.txt`` for the speed node's ``profile_file`` parameter; return
+    its absolute path. A file, not a ``-p profile:=...`` argument: a long profile passes validation but
+    exceeds the kernel's limit on one argument (``[Errno 7] Argument list too long``)."""
+    path = (run_dir / "profile.txt").resolve()
+    path.write_text(text + "\n", encoding="utf-8")
+    return str(path)
 
 
 def _utc_run_dir(root: Path = Path("recordings")) -> Path:
@@ -196,11 +235,13 @@ def _utc_run_dir(root: Path = Path("recordings")) -> Path:
 
 
 def _run_dir(out: Path | None, flag: str) -> Path:
+    """The run directory ``out`` (default ``recordings/<UTC time>``), created; checked first so that a path
+    that cannot be written is a ConfigError naming ``flag``, not a bare ``[Errno 20]``."""
     if out is None:
+        check_output_dir(Path("recordings"), flag)
         return _utc_run_dir()
     bag = out / "bag"
-    if out.exists() and not out.is_dir():
-        raise ConfigError(flag, str(out), "a directory (created if missing)")
+    check_output_dir(out, flag)
     if bag.exists() and (not bag.is_dir() or any(bag.iterdir())):
         raise ConfigError(flag, str(out), f"a directory without a recording in it ({bag} exists)")
     out.mkdir(parents=True, exist_ok=True)
@@ -264,7 +305,7 @@ def _missing(node: Any, need_subs: dict[str, list[str]], need_pubs: dict[str, li
 class _Rig:
     """The supervised processes plus a supervisor-side node that watches the graph, /clock and /rig/stats."""
 
-    def __init__(self, sup: Any, node: Any, rclpy: Any) -> None:
+    def __init__(self, sup: Any, node: Any, rclpy: Any, watch_clock: bool = True) -> None:
         from rotor_rig_msgs.srv import StepChunks
         from std_srvs.srv import Trigger
 
@@ -274,7 +315,9 @@ class _Rig:
         self._stamp_s = convert.stamp_s
         self.clock_s = -1.0
         self.stats: list[Any] = []
-        node.create_subscription(topics.CLOCK.msgtype, topics.CLOCK.name, self._on_clock, topics.CLOCK.qos)
+        if watch_clock:  # `up` does without: at rtf 0 /clock comes faster than it would care to read
+            node.create_subscription(topics.CLOCK.msgtype, topics.CLOCK.name, self._on_clock,
+                                     topics.CLOCK.qos)
         node.create_subscription(topics.STATS.msgtype, topics.STATS.name, self.stats.append, topics.STATS.qos)
         self.clients = {"/rig/pause": node.create_client(Trigger, "/rig/pause"),
                         "/rig/resume": node.create_client(Trigger, "/rig/resume"),
@@ -282,6 +325,11 @@ class _Rig:
 
     def _on_clock(self, msg: Any) -> None:
         self.clock_s = self._stamp_s(msg.clock)
+
+    def close(self) -> None:
+        """Destroy the node and shut rclpy down."""
+        self.node.destroy_node()
+        self.rclpy.try_shutdown()
 
     def check_children(self) -> None:
         dead = self.sup.poll()
@@ -333,6 +381,8 @@ def cmd_up(args: argparse.Namespace, cfg: RigConfig) -> int:
                                                          "(solver.min_speed_rpm, solver.max_speed_rpm)")
     record = not args.no_record
     view = bool(args.view or args.view_rrd is not None)
+    if args.view_rrd is not None:
+        check_output_file(args.view_rrd, "--view-rrd")
     if not 0 <= args.view_port <= 65535:
         raise ConfigError("--view-port", args.view_port, "a TCP port in [0, 65535] (0: a free one)")
     run_dir = _run_dir(args.record, "--record") if record else Path(tempfile.mkdtemp(prefix="rotor-rig-up-"))
@@ -342,12 +392,15 @@ def cmd_up(args: argparse.Namespace, cfg: RigConfig) -> int:
 
     sup = Supervisor(run_dir / "logs", args.domain_id)
     common = _node_params(args)
-    speed = {**common, "start_rpm": float(args.start_rpm)}
+    speed: dict[str, object] = {**common, "start_rpm": float(args.start_rpm)}
     if text:
-        speed["profile"] = text
+        speed["profile_file"] = write_profile(run_dir, text)
+    rig: _Rig | None = None
     try:
         if record:
-            sup.start(RECORDER, MODULES[RECORDER], {"bag_dir": str(run_dir / "bag"), "use_sim_time": True})
+            # The recorder gets the simulator's configuration, to store it in the bag (the machine).
+            sup.start(RECORDER, MODULES[RECORDER],
+                      {**common, "bag_dir": str(run_dir / "bag"), "use_sim_time": True})
         sup.start(DIAGNOSTICS, MODULES[DIAGNOSTICS], common)
         sup.start(SPEED, MODULES[SPEED], speed)
         sup.start(SIMULATOR, MODULES[SIMULATOR], {**common, "real_time_factor": rtf, "chunk_s": CHUNK_S,
@@ -355,13 +408,14 @@ def cmd_up(args: argparse.Namespace, cfg: RigConfig) -> int:
         url = _start_viewer(sup, args, common) if view else None
         for c in sup.children:
             print(f"{c.name} pid {c.pid}, log {c.log_path}", flush=True)
-        _wait_up_ready(sup, args.domain_id, record, viewer=view)
+        rig = _wait_up_ready(sup, args.domain_id, record, viewer=view)
         where = f"recording into {run_dir / 'bag'}" if record else "not recording"
         print(f"rig up on ROS_DOMAIN_ID {_domain_text(args.domain_id)}, {where}; Ctrl-C stops it", flush=True)
         if url:
             print(f"Rerun web viewer: {url}", flush=True)
         if args.view_rrd is not None:
             print(f"Rerun stream recorded into {args.view_rrd}", flush=True)
+        reported = ""
         while True:
             dead = sup.poll()
             if dead is not None:
@@ -371,18 +425,25 @@ def cmd_up(args: argparse.Namespace, cfg: RigConfig) -> int:
                 for c in sup.children:
                     print(sup.tail(c, 5), file=sys.stderr)
                 return EXIT_ERROR
-            time.sleep(0.2)  # poll rate of the children
+            rig.rclpy.spin_once(rig.node, timeout_sec=0.2)  # also the poll rate of the children
+            # A simulation that stopped (diverged, say) leaves the node up and paused: say so, once per
+            # stop (a /rig/reset clears it).
+            for st in rig.stats:
+                if st.error and st.error != reported:
+                    print(f"rotor-rig: {SIMULATOR}: {st.error}", file=sys.stderr, flush=True)
+                reported = st.error
+            rig.stats.clear()
     except (KeyboardInterrupt, _TerminatedError):
         codes = sup.stop()
         bad = ", ".join(f"{k} {v}" for k, v in codes.items() if v != 0)
         print("rotor-rig: rig stopped" + (f" (exit codes: {bad})" if bad else ""), file=sys.stderr)
         return EXIT_INTERRUPTED
-    except RotorRigError:
-        sup.stop()
-        raise
     except BaseException:
         sup.stop()
         raise
+    finally:
+        if rig is not None:
+            rig.close()
 
 
 def _start_viewer(sup: Any, args: argparse.Namespace, common: dict[str, object]) -> str | None:
@@ -403,13 +464,14 @@ def _start_viewer(sup: Any, args: argparse.Namespace, common: dict[str, object])
     return url
 
 
-def _wait_up_ready(sup: Any, domain: int | None, record: bool, viewer: bool = False) -> None:
+def _wait_up_ready(sup: Any, domain: int | None, record: bool, viewer: bool = False) -> _Rig:
+    """Wait until the graph shows the rig; return the supervisor-side node (it then watches /rig/stats)."""
     from nodes import topics
 
     rclpy = _ros_init(domain)
     node = rclpy.create_node(f"rotor_rig_up_{random.SystemRandom().randrange(16**6):06x}")
     try:
-        rig = _Rig(sup, node, rclpy)
+        rig = _Rig(sup, node, rclpy, watch_clock=False)
         need_subs = {SPEED: [topics.SPEED_COMMAND.name], SIMULATOR: [topics.SPEED_TRAJECTORY.name]}
         if record:
             need_subs[RECORDER] = [t.name for t in topics.RECORDED]
@@ -423,6 +485,8 @@ def _wait_up_ready(sup: Any, domain: int | None, record: bool, viewer: bool = Fa
             return not state["missing"]
 
         rig.spin_until(ready, READY_TIMEOUT_S, lambda: "the rig: " + ", ".join(state["missing"]))
-    finally:
+    except BaseException:
         node.destroy_node()
         rclpy.try_shutdown()
+        raise
+    return rig

@@ -11,6 +11,7 @@ from collections.abc import Callable
 from typing import Any
 
 from .cli_rig import (
+    EXIT_DIVERGED,
     EXIT_INTERRUPTED,
     EXIT_OK,
     EXIT_USAGE,
@@ -79,17 +80,55 @@ def _call_service(rclpy: Any, node: Any, args: argparse.Namespace) -> int:
     else:
         client, req = node.create_client(Trigger, srv), Trigger.Request()
     deadline = time.monotonic() + args.timeout
+    stats: list[Any] = []
+    if name == "reset-sim":
+        from nodes import topics
+
+        node.create_subscription(topics.STATS.msgtype, topics.STATS.name, stats.append, topics.STATS.qos)
     if not _spin_for(rclpy, node, client.service_is_ready, deadline):
         raise _no_answer(f"{SIMULATOR} ({srv})", args)
+    if name == "reset-sim" and not _spin_for(rclpy, node, lambda: bool(stats), deadline):
+        raise _no_answer(f"{SIMULATOR} (/rig/stats)", args)
+    resets = stats[-1].resets if stats else 0  # before the call: the new run's reports may beat the answer
     future = client.call_async(req)
     if not _spin_for(rclpy, node, future.done, deadline):
         raise _no_answer(f"{SIMULATOR} ({srv})", args)
     resp = future.result()
-    if resp.success:
-        print(f"{name}: {resp.message}")
+    if not resp.success:
+        print(f"rotor-rig: {name} refused: {resp.message}", file=sys.stderr)
+        return EXIT_USAGE
+    if name == "reset-sim":
+        return _await_restart(rclpy, node, stats, resets, resp.message, args)
+    print(f"{name}: {resp.message}")
+    return EXIT_OK
+
+
+def _await_restart(rclpy: Any, node: Any, stats: list[Any], before: int, message: str,
+                   args: argparse.Namespace) -> int:
+    """After a reset: wait for the simulator's first report of the new run that shows it computing (its
+    lookahead) or stopped on an error. A rebuilt model can be accepted and still diverge at once (e.g.
+    ``--set bearing.viscosity=1e-9 --set bearing.bushing=false`` at t = 0.001 s): that is this command's
+    error, exit 3. SimStats.resets (``before``: its value before the call) tells the new run's reports from
+    those sent before the reset."""
+    n_seen = 0
+    first: list[Any] = []
+
+    def started() -> bool:
+        nonlocal n_seen
+        first.extend(s for s in stats[n_seen:] if s.resets > before and (s.error or s.solver_steps > 0))
+        n_seen = len(stats)
+        return bool(first)
+
+    # The answer came within the timeout; the start may take a little longer (the speed node's answer to
+    # /clock 0, the model's first chunks): allow the timeout again from here.
+    if not _spin_for(rclpy, node, started, time.monotonic() + args.timeout):
+        print(f"reset-sim: {message} (not started within {args.timeout:g} s: is the speed node running?)")
         return EXIT_OK
-    print(f"rotor-rig: {name} refused: {resp.message}", file=sys.stderr)
-    return EXIT_USAGE
+    if first[0].error:
+        print(f"rotor-rig: reset-sim: {first[0].error}", file=sys.stderr)
+        return EXIT_DIVERGED
+    print(f"reset-sim: {message.split(';')[0]}; running")
+    return EXIT_OK
 
 
 def _send_command(rclpy: Any, node: Any, args: argparse.Namespace) -> int:

@@ -38,6 +38,7 @@ from .cli_rig import (
     _TerminatedError,
     check_profile,
     profile_text,
+    write_profile,
 )
 from .config import RigConfig
 from .errors import RotorRigError
@@ -66,12 +67,12 @@ def run(args: argparse.Namespace, cfg: RigConfig) -> int:
     try:
         rig = _Rig(sup, node, rclpy)
         common = _node_params(args)
-        sup.start(RECORDER, MODULES[RECORDER], {"bag_dir": str(bag_dir), "use_sim_time": True})
+        sup.start(RECORDER, MODULES[RECORDER], {**common, "bag_dir": str(bag_dir), "use_sim_time": True})
         awaited = [RECORDER]
         if args.live_diagnostics:
             sup.start(DIAGNOSTICS, MODULES[DIAGNOSTICS], common)
             awaited.append(DIAGNOSTICS)
-        sup.start(SPEED, MODULES[SPEED], {**common, "profile": text})
+        sup.start(SPEED, MODULES[SPEED], {**common, "profile_file": write_profile(run_dir, text)})
         sup.start(SIMULATOR, MODULES[SIMULATOR], {**common, "real_time_factor": rtf, "start_paused": True,
                                                   "chunk_s": CHUNK_S, "stats_period_s": STATS_PERIOD_S,
                                                   "await_subscribers": awaited, "stop_at_s": duration})
@@ -88,6 +89,9 @@ def run(args: argparse.Namespace, cfg: RigConfig) -> int:
         for c in sup.children:
             print(sup.tail(c, 5), file=sys.stderr)
         return EXIT_ERROR
+    except BaseException:
+        sup.stop()  # whatever went wrong (a failed process start, say), leave no node behind
+        raise
     finally:
         node.destroy_node()
         rclpy.try_shutdown()

@@ -35,11 +35,52 @@ import numpy as np
 
 from .config import RigConfig
 from .errors import ConfigError
-from .speed import RPM, Hold, Ramp, SpeedProfile, parse_segments
+from .speed import RPM, Hold, Ramp, Segment, SpeedProfile, parse_segments
 
 FROM_TOLERANCE_RPM = 1.0  # a run-up "from" this close to the setpoint starts from the setpoint itself
+EXCERPT_CHARS = 60  # the most of a user's text an error message quotes
 COMMANDS = ("goto", "runup", "coastdown", "dwell", "profile", "estop", "reset")
 MODES = ("idle", "hold", "ramp", "profile", "estop")
+
+
+def excerpt(text: str, n: int = EXCERPT_CHARS) -> str:
+    """``text`` when it has at most ``n`` characters, else its first ``n``, ``...`` and its length.
+
+    Error messages quote user input through this, so a 100 000-character profile is not echoed whole
+    into a terminal or a /rig/speed_status reason.
+
+    >>> excerpt("hold:1000:2")
+    'hold:1000:2'
+    >>> excerpt("x" * 100, 5)
+    'xxxxx... (100 characters)'
+    """
+    return text if len(text) <= n else f"{text[:n]}... ({len(text)} characters)"
+
+
+def parse_profile(text: str, key: str = "profile") -> list[Segment]:
+    """Parse segment text (`rotor_rig.speed.parse_segments`), naming the bad segment by its number.
+
+    Raises
+    ------
+    ConfigError
+        ``key`` = an excerpt of the text, with what is wrong: empty, no segment, or segment N and why.
+    """
+    if not text.strip():
+        raise ConfigError(key, text, "an empty profile: give segments such as hold:2500:20,ramp:6000:1000")
+    parts = text.split(",")
+    if not any(p.strip() for p in parts):
+        raise ConfigError(key, excerpt(text), "no segment: give segments such as hold:2500:20,ramp:6000:1000")
+    segments: list[Segment] = []
+    for i, part in enumerate(parts, 1):
+        where = f"segment {i} of {len(parts)}"
+        if not part.strip():
+            raise ConfigError(key, excerpt(text), f"{where} is empty (two commas in a row, or a last one)")
+        try:
+            segments += parse_segments(part)
+        except ConfigError as e:
+            raise ConfigError(key, excerpt(text), f"{where} ({excerpt(part.strip(), 30)!r}): {e.valid}"
+                              ) from None
+    return segments
 
 
 @dataclass(frozen=True, slots=True)
@@ -158,7 +199,7 @@ class _Activity:
 
 class _RejectedError(Exception):
     def __init__(self, field: str, value: object, valid: str) -> None:
-        super().__init__(f"{field} = {value!r}: {valid}")
+        super().__init__(f"{field} = {excerpt(value) if isinstance(value, str) else value!r}: {valid}")
 
 
 class SpeedCommander:
@@ -287,7 +328,7 @@ class SpeedCommander:
             return knots, "ramp", knots[-1][0]
         # profile
         try:
-            segments = parse_segments(cmd.profile)
+            segments = parse_profile(cmd.profile)
         except ConfigError as e:
             raise _RejectedError("profile", cmd.profile, e.valid) from None
         knots, speed, tk = [], s0, t
