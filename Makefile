@@ -9,7 +9,7 @@ BOOTSTRAP_PYTHON := $(shell command -v python3.11 2>/dev/null || command -v pyth
 # rclpy writes a log file per init and needs HOME or ROS_LOG_DIR: keep those logs out of the home directory.
 export ROS_LOG_DIR ?= /tmp/rotor_rig_ros_logs
 
-.PHONY: install run test lint bench clean
+.PHONY: install chromium run test lint bench clean
 
 # The interface package rotor_rig_msgs is generated from these and built into the venv by msgs_schema/build.sh.
 MSGS_SOURCES := $(shell find msgs_schema/rotor_rig_msgs -type f) msgs_schema/build.sh
@@ -24,19 +24,26 @@ $(VENV)/.pip-installed: pyproject.toml msgs_schema/requirements-build.txt
 	$(PY) -m pip install -e '.[test]' -r msgs_schema/requirements-build.txt
 	touch $@
 
-# Also headless Chromium (Debian's chromium, as root), for the browser test of `rotor-rig view --web`.
 $(VENV)/.installed: $(VENV)/.pip-installed $(MSGS_SOURCES)
 	bash msgs_schema/build.sh $(VENV)
-	command -v chromium >/dev/null || apt-get install -y --no-install-recommends chromium \
-		|| { apt-get update && apt-get install -y --no-install-recommends chromium; } \
-		|| { echo 'make: could not install chromium (apt-get install chromium, as root); the browser test needs it' >&2; exit 1; }
 	touch $@
+
+# Headless Chromium (Debian's chromium, as root) for the browser test of `rotor-rig view --web` only: `make test`
+# needs it, `make install` and `make run` do not. apt's output goes to a log; a failure is one line.
+CHROMIUM_LOG = $(VENV)/chromium-install.log
+chromium: $(VENV)/.installed
+	@command -v chromium >/dev/null || command -v chromium-browser >/dev/null \
+		|| { echo 'make: installing chromium (apt-get) for the browser test'; \
+		     { apt-get install -y --no-install-recommends chromium \
+		       || { apt-get update && apt-get install -y --no-install-recommends chromium; }; } \
+		       >"$(CHROMIUM_LOG)" 2>&1; } \
+		|| { echo "make: the browser test needs chromium, which could not be installed (as root: apt-get install chromium; see $(CHROMIUM_LOG))" >&2; exit 1; }
 
 run: $(VENV)/.installed
 	mkdir -p "$(ROS_LOG_DIR)"
 	$(VENV)/bin/rotor-rig run
 
-test: $(VENV)/.installed
+test: $(VENV)/.installed chromium
 	mkdir -p "$(ROS_LOG_DIR)"
 	$(PY) -m pytest -n auto -q
 
