@@ -48,6 +48,9 @@ __all__ = [
     "load_config",
     "parse_override",
     "preset_path",
+    "PROBE_RATE_RANGE_HZ",
+    "SPEED_USES",
+    "speed_range_rpm",
     "validate_speed_rpm",
 ]
 
@@ -56,6 +59,18 @@ DEFAULT_PRESET = "nan2025"
 # Upper bounds that depend on the mesh are given by name, resolved against shaft.n_elements when validating.
 _N_NODES = "n_nodes"
 _N_ELEMENTS = "n_elements"
+
+# Probe sampling rates a data-acquisition system offers [Hz]: from 100 Hz (below it even the 1X line of a
+# slow run aliases) to 1 MHz (fast DAQ cards); solver.probe_rate_hz and every fs_hz argument share it.
+PROBE_RATE_RANGE_HZ = (100.0, 1.0e6)
+# Beyond T_rev / 4096 the step limit stops mattering for accuracy (rtol 1e-6 needs about 900 steps per
+# revolution) and only multiplies the work: 4096 steps per revolution at 12000 rpm is a 1.2-µs step.
+MAX_STEPS_PER_REV = 4096
+# Gravity [m/s^2]: 0 (off) up to 10 g, beyond any test stand (a centrifuge rig is not this model).
+MAX_GRAVITY = 100.0
+# Rub stiffness k_r [N/m^1.5]: a steel-on-steel Hertz contact of this size is about 1e10; stiffer contacts
+# only shrink the solver's step until the run cannot finish.
+MAX_RUB_STIFFNESS = 1.0e12
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -146,7 +161,7 @@ class ShaftConfig:
     youngs_modulus : float
         E [Pa].
     density : float
-        rho [kg/m^3], shaft and disks.
+        rho [kg/m^3], shaft and disks, in (0, 1e5] (osmium, the densest element, is 22.6e3).
     poisson : float
         nu, in (0, 0.5).
     diameter : float
@@ -160,7 +175,7 @@ class ShaftConfig:
     """
 
     youngs_modulus: float = _pos("Pa")
-    density: float = _pos("kg/m^3")
+    density: float = _num(0.0, 1e5, hi_closed=True, unit="kg/m^3")
     poisson: float = _num(0.0, 0.5)
     diameter: float = _pos("m")
     n_elements: int = _int(1, 200)
@@ -177,7 +192,7 @@ class DiskConfig:
     node : int
         1-based node number.
     mass : float
-        m_a [kg].
+        m_a [kg], in (0, 1e4].
     radius : float
         Outer radius [m] (the rub friction-torque arm for Disk 2).
     polar_inertia, diametral_inertia : float
@@ -191,7 +206,7 @@ class DiskConfig:
     """
 
     node: int = _node()
-    mass: float = _pos("kg")
+    mass: float = _num(0.0, 1e4, hi_closed=True, unit="kg")
     radius: float = _pos("m")
     polar_inertia: float = _pos("kg m^2")
     diametral_inertia: float = _pos("kg m^2")
@@ -227,9 +242,10 @@ class BearingConfig:
     nodes : tuple of int
         The two (distinct, 1-based) bearing nodes.
     clearance, radius, length : float
-        C, R, L_b [m].
+        C in [1e-6, 1e-2], R and L_b in (0, 1] [m]. These, the viscosity, the weight (masses, density,
+        gravity) and the speed set the film's static solution (forces/capone.py), hence their ranges.
     viscosity : float
-        mu [Pa s].
+        mu [Pa s], in (0, 10] (water 1e-3, heavy gear oil about 1).
     eps_max : float
         Eccentricity guard of the force evaluation, in (0, 1).
     linear_stiffness, linear_damping : float
@@ -244,10 +260,10 @@ class BearingConfig:
 
     model: str = _enum("capone", "linear")
     nodes: tuple[int, int] = _nodes()
-    clearance: float = _pos("m")
-    radius: float = _pos("m")
-    length: float = _pos("m")
-    viscosity: float = _pos("Pa s")
+    clearance: float = _num(1e-6, 1e-2, lo_closed=True, hi_closed=True, unit="m")
+    radius: float = _num(0.0, 1.0, hi_closed=True, unit="m")
+    length: float = _num(0.0, 1.0, hi_closed=True, unit="m")
+    viscosity: float = _num(0.0, 10.0, hi_closed=True, unit="Pa s")
     eps_max: float = _num(0.0, 1.0)
     linear_stiffness: float = _pos("N/m")
     linear_damping: float = _nonneg("N s/m")
@@ -270,7 +286,7 @@ class RubConfig:
     clearance : float
         delta [m].
     stiffness : float
-        k_r [N/m^1.5].
+        k_r [N/m^1.5], in (0, 1e12].
     friction : float
         Coulomb coefficient f, >= 0.
     dissipation : float
@@ -282,7 +298,7 @@ class RubConfig:
     enabled: bool = _bool()
     node: int = _node()
     clearance: float = _pos("m")
-    stiffness: float = _pos("N/m^1.5")
+    stiffness: float = _num(0.0, MAX_RUB_STIFFNESS, hi_closed=True, unit="N/m^1.5")
     friction: float = _nonneg()
     dissipation: float = _nonneg("s/m")
     friction_velocity: float = _pos("m/s")
@@ -330,10 +346,10 @@ class GravityConfig:
     Attributes
     ----------
     g : float
-        Acceleration [m/s^2], >= 0.
+        Acceleration [m/s^2], in [0, 100] (0 switches gravity off; 100 is about 10 g).
     """
 
-    g: float = _nonneg("m/s^2")
+    g: float = _num(0.0, MAX_GRAVITY, lo_closed=True, hi_closed=True, unit="m/s^2")
 
 
 @dataclass(frozen=True, slots=True)
@@ -360,9 +376,9 @@ class SolverConfig:
     rtol : float
         Relative tolerance, in (0, 0.1].
     steps_per_rev_min : int
-        h_max = T_rev / steps_per_rev_min, >= 8.
+        h_max = T_rev / steps_per_rev_min, in 8..4096.
     probe_rate_hz : float
-        Fixed probe sampling rate [Hz].
+        Fixed probe sampling rate [Hz], in [100, 1e6] (what a data-acquisition system offers).
     min_speed_rpm, max_speed_rpm : float
         Integration speed range [rpm], 0 <= min < max.
     divergence_eps : float
@@ -371,8 +387,8 @@ class SolverConfig:
 
     method: str = _enum("rodas3", "rodas4")
     rtol: float = _num(0.0, 0.1, hi_closed=True)
-    steps_per_rev_min: int = _int(8)
-    probe_rate_hz: float = _pos("Hz")
+    steps_per_rev_min: int = _int(8, MAX_STEPS_PER_REV)
+    probe_rate_hz: float = _num(*PROBE_RATE_RANGE_HZ, lo_closed=True, hi_closed=True, unit="Hz")
     min_speed_rpm: float = _nonneg("rpm")
     max_speed_rpm: float = _pos("rpm")
     divergence_eps: float = _pos()
@@ -464,7 +480,7 @@ def _bound(b: float | str | None, n_elements: int | None) -> float | None:
 
 
 def _fmt(x: float) -> str:
-    return str(int(x)) if float(x).is_integer() and abs(x) < 1e15 else f"{x:g}"
+    return str(int(x)) if float(x).is_integer() and abs(x) < 1e6 else f"{x:g}"
 
 
 def _describe(rule: _Rule, n_elements: int | None) -> str:
@@ -572,17 +588,58 @@ def _validate(cfg: RigConfig) -> None:
         )
 
 
-def validate_speed_rpm(speed_rpm: float, cfg: RigConfig, key: str = "--speed-rpm") -> float:
-    """Check a requested shaft speed against the rig's range.
+SPEED_USES = ("any", "linearise", "integrate")
+
+
+def speed_range_rpm(cfg: RigConfig, use: str = "any") -> tuple[float, bool, float, str]:
+    """The speeds a command accepts, and the text that says so.
+
+    Parameters
+    ----------
+    cfg : RigConfig
+        Supplies the bearing model and ``solver.min_speed_rpm``, ``solver.max_speed_rpm``.
+    use : str
+        What the speed is for, one of :data:`SPEED_USES`. On oil-film (``"capone"``) bearings it sets the
+        lower bound: ``"any"`` [0, max], ``"linearise"`` (modes, critical speeds: the film linearised,
+        which needs rotation) (0, max], ``"integrate"`` (a simulation, which never runs below
+        ``solver.min_speed_rpm``, MODEL.md §9.5) [min, max]. Linear bearings accept [0, max] for every use.
+
+    Returns
+    -------
+    tuple
+        ``(lo, lo_closed, hi, valid)``: the bounds [rpm], whether ``lo`` itself is accepted, and the
+        ``valid`` text of the ConfigError for a speed outside.
+    """
+    if use not in SPEED_USES:
+        raise ValueError(f"use = {use!r}: one of {SPEED_USES}")
+    s = cfg.solver
+    top = _fmt(s.max_speed_rpm)
+    film = cfg.bearing.model == "capone"
+    if film and use == "linearise":
+        return 0.0, False, s.max_speed_rpm, (f"a finite speed in (0, {top}] (rpm; solver.max_speed_rpm; "
+                                             "the oil film needs rotation)")
+    if film and use == "integrate":
+        return s.min_speed_rpm, True, s.max_speed_rpm, (
+            f"a finite speed in [{_fmt(s.min_speed_rpm)}, {top}] (rpm; solver.min_speed_rpm.."
+            "solver.max_speed_rpm: the oil film needs rotation)")
+    return 0.0, True, s.max_speed_rpm, f"a finite speed in [0, {top}] (rpm; solver.max_speed_rpm)"
+
+
+def validate_speed_rpm(speed_rpm: float, cfg: RigConfig, key: str = "--speed-rpm", *, use: str = "any"
+                       ) -> float:
+    """Check a requested shaft speed against the rig's range for what it is used for.
 
     Parameters
     ----------
     speed_rpm : float
         Requested speed [rpm].
     cfg : RigConfig
-        Supplies ``solver.max_speed_rpm``.
+        Supplies the range (see :func:`speed_range_rpm`).
     key : str
         Name reported in the error (the CLI flag or ROS parameter).
+    use : str
+        ``"any"``, ``"linearise"`` or ``"integrate"`` (:func:`speed_range_rpm`); the error states the one
+        range that applies, whichever side the speed misses.
 
     Returns
     -------
@@ -592,14 +649,14 @@ def validate_speed_rpm(speed_rpm: float, cfg: RigConfig, key: str = "--speed-rpm
     Raises
     ------
     ConfigError
-        If the speed is not a finite number in [0, max_speed_rpm]. Negative speeds are invalid: the bearing
+        If the speed is not a finite number in that range. Negative speeds are always invalid: the bearing
         force assumes rotation from +x towards +y (MODEL.md §9.2).
     """
-    valid = f"a finite speed in [0, {_fmt(cfg.solver.max_speed_rpm)}] (rpm; solver.max_speed_rpm)"
+    lo, lo_closed, hi, valid = speed_range_rpm(cfg, use)
     if isinstance(speed_rpm, bool) or not isinstance(speed_rpm, int | float):
         raise ConfigError(key, speed_rpm, valid)
     x = float(speed_rpm)
-    if not (math.isfinite(x) and 0.0 <= x <= cfg.solver.max_speed_rpm):
+    if not (math.isfinite(x) and (lo <= x if lo_closed else lo < x) and x <= hi):
         raise ConfigError(key, speed_rpm, valid)
     return x
 

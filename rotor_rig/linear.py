@@ -15,7 +15,7 @@ import scipy.linalg as sla
 
 from .errors import ConfigError
 from .fe.assembly import X, Y, dof
-from .forces.capone import capone_static_equilibrium, linearized_coefficients
+from .forces.capone import StaticEquilibrium, capone_static_equilibrium, linearized_coefficients
 from .model import RotorModel
 from .speed import RPM
 
@@ -48,11 +48,29 @@ def bearing_states(model: RotorModel, speed_rpm: float) -> list[BearingState]:
             raise ConfigError("--speed-rpm", speed_rpm,
                               "the oil film needs a speed > 0 rpm (capone bearings)")
         omega = speed_rpm * RPM
-        eq = capone_static_equilibrium(w, omega, b.viscosity, b.radius, b.length, b.clearance)
+        eq = _film_equilibrium(model, node, float(w), speed_rpm)
         K, C = linearized_coefficients(eq.x, eq.y, omega, b.viscosity, b.radius, b.length, b.clearance,
                                        b.eps_max)
         out.append(BearingState(node, float(w), eq.x, eq.y, eq.eccentricity_ratio, K, C))
     return out
+
+
+def _film_equilibrium(model: RotorModel, node: int, load_n: float, speed_rpm: float) -> StaticEquilibrium:
+    """`capone_static_equilibrium` of one bearing; a load the film cannot carry is a ConfigError naming the
+    key to change (the force law's ValueError knows only its arguments)."""
+    b = model.config.bearing
+    if not load_n >= 0.0:  # also NaN
+        raise ConfigError("bearing.nodes", list(b.nodes),
+                          f"bearing nodes that carry the rotor from below: node {node} would have to pull "
+                          f"it down (static load {load_n:.4g} N), which the film's static solution cannot")
+    try:
+        return capone_static_equilibrium(load_n, speed_rpm * RPM, b.viscosity, b.radius, b.length,
+                                         b.clearance)
+    except (ValueError, ArithmeticError) as exc:
+        raise ConfigError("bearing.viscosity", b.viscosity,
+                          f"a film that carries the static load {load_n:.4g} N of node {node} at "
+                          f"{speed_rpm:g} rpm ({' '.join(str(exc).split())}): raise bearing.viscosity, "
+                          "bearing.length or the speed, or lower the weight") from None
 
 
 def _support_matrices(model: RotorModel, states: Sequence[BearingState]) -> tuple[np.ndarray, np.ndarray]:

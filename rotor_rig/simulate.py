@@ -24,7 +24,7 @@ import numpy as np
 
 from . import __version__
 from .arrays import readonly
-from .config import RigConfig, config_from_dict, config_to_dict, validate_speed_rpm
+from .config import PROBE_RATE_RANGE_HZ, RigConfig, config_from_dict, config_to_dict, validate_speed_rpm
 from .errors import ConfigError
 from .fe.assembly import X, Y
 from .model import build_model
@@ -33,7 +33,8 @@ from .signal.spectrum import dominant_lines, order_spectrum
 from .solver.simulator import Chunk, Simulator
 from .speed import SpeedProfile
 
-__all__ = ["ARRAY_FIELDS", "SimulationResult", "load_npz", "run_constant_speed", "save_npz", "summarize"]
+__all__ = ["ARRAY_FIELDS", "MAX_SOLVER_STEPS", "SimulationResult", "check_output_memory", "load_npz",
+           "run_constant_speed", "save_npz", "summarize"]
 
 # Spectral lines kept in the summary, and the floor below which a bin is not a line (relative to the largest).
 N_LINES = 5
@@ -103,14 +104,18 @@ ARRAY_FIELDS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(Simulat
                                       if f.name not in ("config", "summary"))
 
 
+# A run needs at least (revolutions x solver.steps_per_rev_min) solver steps (the step never exceeds
+# T_rev / steps_per_rev_min); this solver takes 25 000-50 000 steps per second on one core, so 1e8 steps is
+# an hour or more of integration. Longer runs are refused up front rather than left to look like a hang.
+MAX_SOLVER_STEPS = 1.0e8
+# Memory used up to the first figure, in float64 values per recorded sample: the chunk (t, q, v, Ω, φ:
+# 2n + 3) in the pieces and again joined, plus the result arrays and their temporaries (about 30).
+_FLOATS_PER_SAMPLE_EXTRA = 30
+
+
 def _check_run_args(cfg: RigConfig, speed_rpm: float, duration_s: float, transient_revs: float,
                     fs_hz: float | None) -> float:
-    speed = validate_speed_rpm(speed_rpm, cfg, key="speed_rpm")
-    s = cfg.solver
-    if cfg.bearing.model == "capone" and speed < s.min_speed_rpm:
-        raise ConfigError("speed_rpm", speed_rpm,
-                          f"a finite speed in [{s.min_speed_rpm:g}, {s.max_speed_rpm:g}] (rpm; "
-                          f"solver.min_speed_rpm..solver.max_speed_rpm: the oil film needs rotation)")
+    speed = validate_speed_rpm(speed_rpm, cfg, key="speed_rpm", use="integrate")
 
     def number(v: object) -> bool:
         return isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
@@ -119,9 +124,93 @@ def _check_run_args(cfg: RigConfig, speed_rpm: float, duration_s: float, transie
         raise ConfigError("duration_s", duration_s, "a finite number > 0 (s)")
     if not (number(transient_revs) and transient_revs >= 0):
         raise ConfigError("transient_revs", transient_revs, "a finite number of revolutions >= 0")
-    if fs_hz is not None and not (number(fs_hz) and fs_hz > 0):
-        raise ConfigError("fs_hz", fs_hz, "a finite sample rate > 0 (Hz)")
+    if transient_revs > 0 and speed == 0:
+        raise ConfigError("transient_revs", transient_revs, "0 at speed_rpm = 0 (a shaft at rest turns no "
+                                                            "revolutions)")
+    lo, hi = PROBE_RATE_RANGE_HZ
+    if fs_hz is not None and not (number(fs_hz) and lo <= fs_hz <= hi):
+        raise ConfigError("fs_hz", fs_hz, f"a finite sample rate in [{lo:g}, {hi:g}] (Hz), the range of "
+                                          "solver.probe_rate_hz")
+    _check_work(cfg, speed, duration_s, transient_revs)
     return speed
+
+
+def _check_work(cfg: RigConfig, speed_rpm: float, duration_s: float, transient_revs: float) -> None:
+    """Refuse a run whose least number of solver steps exceeds :data:`MAX_SOLVER_STEPS`."""
+    spr = cfg.solver.steps_per_rev_min
+    # Below 1 rad/s the kernel bounds the step by the period at 1 rad/s (kernel.advance, h_max).
+    rev_per_s = max(speed_rpm / 60.0, 1.0 / (2 * math.pi))
+    recorded_revs = duration_s * rev_per_s
+    steps = (transient_revs + recorded_revs) * spr
+    if steps <= MAX_SOLVER_STEPS:
+        return
+    key, value = ("transient_revs", transient_revs) if transient_revs > recorded_revs else \
+        ("duration_s", duration_s)
+    raise ConfigError(key, value, f"a run that can finish: {transient_revs:.3g} transient + "
+                                  f"{recorded_revs:.3g} recorded revolutions x solver.steps_per_rev_min = "
+                                  f"{spr} need at least {steps:.3g} solver steps, more than the limit of "
+                                  f"{MAX_SOLVER_STEPS:.0e} (about an hour at 25 000-50 000 steps/s)")
+
+
+def _available_memory_bytes() -> int:
+    """Memory a run may use: MemAvailable of /proc/meminfo where there is one, else the physical memory."""
+    try:
+        with open("/proc/meminfo", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return int(os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+    except (OSError, ValueError, AttributeError):
+        return 1 << 62  # unknown: do not refuse
+
+
+def _size_text(n_bytes: float) -> str:
+    for unit in ("B", "KiB", "MiB", "GiB", "TiB", "PiB"):
+        if n_bytes < 1024 or unit == "PiB":
+            return f"{n_bytes:.3g} {unit}"
+        n_bytes /= 1024
+    raise AssertionError("unreachable")
+
+
+def check_output_memory(n_coordinates: int, duration_s: float, transient_s: float, fs_hz: float,
+                        available_bytes: int | None = None) -> None:
+    """Refuse a run whose sample buffers would not fit in memory, before any of them is allocated.
+
+    Parameters
+    ----------
+    n_coordinates : int
+        Reduced coordinates n of the model (a sample holds 2n values).
+    duration_s, transient_s : float
+        Recorded and transient time [s]; the transient is integrated in pieces of :data:`CHUNK_S`.
+    fs_hz : float
+        Output sample rate [Hz].
+    available_bytes : int, optional
+        The limit; default the memory available now (``MemAvailable``).
+
+    Raises
+    ------
+    ConfigError
+        Key ``"duration_s"`` when the recording is too large, ``"fs_hz"`` when a transient piece is.
+    """
+    limit = _available_memory_bytes() if available_bytes is None else available_bytes
+    per_chunk_sample = 8 * (2 * n_coordinates + 3)
+    n_rec = duration_s * fs_hz
+    recorded = n_rec * (2 * per_chunk_sample + 8 * _FLOATS_PER_SAMPLE_EXTRA)
+    n_piece = min(transient_s, CHUNK_S) * fs_hz
+    transient = 2 * n_piece * per_chunk_sample  # the kept piece and the next one
+    if max(recorded, transient) <= limit:
+        return
+    if recorded >= transient:
+        raise ConfigError("duration_s", duration_s,
+                          f"a recording that fits in memory: {n_rec:.3g} samples at {fs_hz:g} Hz need about "
+                          f"{_size_text(recorded)}, more than the {_size_text(limit)} available (shorten "
+                          "duration_s or lower fs_hz)")
+    raise ConfigError("fs_hz", fs_hz, f"a sample rate whose transient pieces fit in memory: {n_piece:.3g} "
+                                      f"samples per {CHUNK_S:g}-s piece need about {_size_text(transient)}, "
+                                      f"more than the {_size_text(limit)} available")
 
 
 def run_constant_speed(cfg: RigConfig, speed_rpm: float, duration_s: float, transient_revs: float = 0,
@@ -140,7 +229,8 @@ def run_constant_speed(cfg: RigConfig, speed_rpm: float, duration_s: float, tran
     transient_revs : float
         Revolutions integrated first and not recorded, >= 0 (MODEL.md §12.1 recommends >= 200).
     fs_hz : float, optional
-        Output sample rate [Hz]; default ``solver.probe_rate_hz``. The Poincaré points do not depend on it.
+        Output sample rate [Hz], in ``config.PROBE_RATE_RANGE_HZ`` ([100, 1e6]); default
+        ``solver.probe_rate_hz``. The Poincaré points do not depend on it.
     reduced : ReducedModel, optional
         A model already reduced from ``cfg`` (saves the build when running many speeds).
     rtol : float, optional
@@ -154,15 +244,19 @@ def run_constant_speed(cfg: RigConfig, speed_rpm: float, duration_s: float, tran
     Raises
     ------
     ConfigError
-        For a speed, duration, transient or sample rate out of range (keys named after the arguments).
+        For a speed, duration, transient or sample rate out of range (keys named after the arguments), a
+        run of more than :data:`MAX_SOLVER_STEPS` solver steps, or sample buffers larger than the memory
+        available (:func:`check_output_memory`): refused before any integration.
     DivergenceError
-        If the integration diverges.
+        If the integration diverges, or its step size collapses (a model too stiff to integrate).
     """
     speed = _check_run_args(cfg, speed_rpm, duration_s, transient_revs, fs_hz)
     red = reduced if reduced is not None else reduce_model(build_model(cfg))
+    transient_s = transient_revs * 60.0 / speed if transient_revs > 0 else 0.0
+    check_output_memory(red.n, duration_s, transient_s, cfg.solver.probe_rate_hz if fs_hz is None else fs_hz)
     sim = Simulator(red, SpeedProfile.constant(speed), fs_hz=fs_hz, rtol=rtol)
     if transient_revs > 0:
-        _advance(sim, transient_revs * 60.0 / speed, keep=False)
+        _advance(sim, transient_s, keep=False)
     chunk = _advance(sim, duration_s, keep=True)
     d1, d2 = cfg.disk1.node, cfg.disk2.node
     b1, b2 = red.model.bearing_nodes

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..config import PROBE_RATE_RANGE_HZ
 from ..errors import ConfigError, DivergenceError
 from ..fe.assembly import X, Y, dof
 from ..linear import solve_with_prescribed, static_deflection
@@ -21,6 +22,11 @@ from ..reduced_model import ReducedModel, rub_torque_input
 from ..speed import RPM, SpeedProfile
 from . import kernel as kn
 from .tableaus import TABLEAUS
+
+# A mean step below this (or below T_rev / kernel.COLLAPSE_STEPS_PER_REV, whichever is smaller) means the
+# step size has collapsed (STATUS_STEP_COLLAPSED): valid runs step 1e-5 s or more (rtol 1e-6 included) and
+# at most about 1000 times per revolution; a model this stiff needs hours per simulated second.
+H_MEAN_MIN_S = 1e-6
 
 
 @dataclass(frozen=True)
@@ -94,7 +100,7 @@ class Simulator:
     profile : SpeedProfile
         Commanded speed; its start speed sets the static equilibrium the run starts from.
     fs_hz : float, optional
-        Output sample rate (default ``solver.probe_rate_hz``).
+        Output sample rate [Hz], in ``config.PROBE_RATE_RANGE_HZ`` (default ``solver.probe_rate_hz``).
     rtol : float, optional
         Relative tolerance (default ``solver.rtol``).
     method : str, optional
@@ -110,8 +116,10 @@ class Simulator:
         sc = cfg.solver
         self.reduced = reduced
         self.fs_hz = float(sc.probe_rate_hz if fs_hz is None else fs_hz)
-        if not (self.fs_hz > 0 and np.isfinite(self.fs_hz)):
-            raise ConfigError("solver.probe_rate_hz", fs_hz, "a finite number > 0 (Hz)")
+        lo, hi = PROBE_RATE_RANGE_HZ
+        if not (np.isfinite(self.fs_hz) and lo <= self.fs_hz <= hi):
+            raise ConfigError("fs_hz", fs_hz, f"a finite sample rate in [{lo:g}, {hi:g}] (Hz), the range of "
+                                              "solver.probe_rate_hz")
         self.rtol = float(sc.rtol if rtol is None else rtol)
         self._tab = TABLEAUS[sc.method if method is None else method]
         self._profile = profile
@@ -141,6 +149,7 @@ class Simulator:
         self._ts[kn.TS_T] = self._ts[kn.TS_TPREV] = profile.knots_t[0]
         self._ts[kn.TS_H] = 2 * np.pi / max(profile.knots_omega[0], 1.0) / 256
         self._ts[kn.TS_ERR_OLD] = 1.0
+        self._ts[kn.TS_T_CHECK] = profile.knots_t[0]
         self._ist = np.zeros(kn.IS_SIZE, dtype=np.int64)
         self._ist[kn.IS_NEXT_SAMPLE] = int(np.ceil(profile.knots_t[0] * self.fs_hz - 1e-9))
         self._k_first = int(self._ist[kn.IS_NEXT_SAMPLE])
@@ -197,6 +206,7 @@ class Simulator:
         fp[kn.FP_STEPS_PER_REV] = steps_per_rev
         fp[kn.FP_DIVERGENCE_EPS] = cfg.solver.divergence_eps
         fp[kn.FP_H_MIN] = 1e-10
+        fp[kn.FP_H_MEAN_MIN] = H_MEAN_MIN_S
         self._fp = fp
         # Error scale: each coordinate's typical amplitude, so the tolerance is relative to the motion it
         # can have rather than to its (often near-zero) current value. Boundary coordinates: the bearing
@@ -294,7 +304,9 @@ class Simulator:
         Raises
         ------
         DivergenceError
-            If the state becomes non-finite or a journal leaves ``solver.divergence_eps`` × clearance.
+            If the state becomes non-finite, a journal leaves ``solver.divergence_eps`` × clearance, or the
+            step size collapses (kernel.STATUS_STEP_COLLAPSED: a mean step below ``H_MEAN_MIN_S`` and below
+            T_rev / kernel.COLLAPSE_STEPS_PER_REV over kernel.COLLAPSE_WINDOW steps).
         """
         n_samples = int(round(duration_s * self.fs_hz))
         if n_samples < 0 or not np.isfinite(duration_s):
@@ -328,7 +340,8 @@ class Simulator:
             reason = {kn.STATUS_NONFINITE: "non-finite state (NaN/inf)",
                       kn.STATUS_ECCENTRICITY: f"journal eccentricity ratio beyond solver.divergence_eps = "
                                               f"{self._fp[kn.FP_DIVERGENCE_EPS]:g}",
-                      kn.STATUS_STEP_TOO_SMALL: "step size fell below 1e-10 s"}[status]
+                      kn.STATUS_STEP_TOO_SMALL: "step size fell below 1e-10 s",
+                      kn.STATUS_STEP_COLLAPSED: self._collapse_reason()}[status]
             state = self._zp if not np.all(np.isfinite(self._z)) else self._z
             raise DivergenceError(self._ts[kn.TS_T], state, reason)
         self.stats.steps += int(self._ist[kn.IS_STEPS]) - steps0
@@ -342,6 +355,14 @@ class Simulator:
             keyphasor_t_s=kp_t[:got_kp].copy(), keyphasor_q=kp_z[:got_kp, :n].copy(),
             keyphasor_v=kp_z[:got_kp, n:].copy(), speed_rad_s=p.omega(t), phase_rad=p.phase(t),
         )
+
+    def _collapse_reason(self) -> str:
+        t = float(self._ts[kn.TS_T])
+        h = (t - self._ts[kn.TS_T_CHECK]) / kn.COLLAPSE_WINDOW
+        t_rev = 2 * np.pi / max(float(self._profile.omega(t)), 1.0)
+        return (f"the step size collapsed: a mean step of {h:.3g} s over the last {kn.COLLAPSE_WINDOW} "
+                f"steps, {t_rev / h:.3g} steps per revolution (valid runs take at most about 1000); the "
+                "model is too stiff to integrate, e.g. rub.stiffness for the rub.clearance")
 
     def update_profile(self, profile: SpeedProfile) -> None:
         """Replace the speed profile for the future (a live speed command); state and step size are kept.

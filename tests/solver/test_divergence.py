@@ -11,6 +11,8 @@ The oil film needs speed (MODEL.md §9.5): starting below solver.min_speed_rpm i
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
 import pytest
 
@@ -118,3 +120,24 @@ def test_max_speed_itself_is_accepted() -> None:
     top = cfg.solver.max_speed_rpm
     assert validate_speed_rpm(top, cfg) == top
     Simulator(red, SpeedProfile.constant(top))
+
+
+def test_collapsed_step_is_a_divergence_with_its_time() -> None:
+    """Issue 10 item 12: a contact far too stiff for its clearance (k_r = 1e12 N/m^1.5 against a 1-µm gap at
+    5200 rpm) made the solver crawl at ~2e-7 s steps, 5e4 per revolution, with no output for minutes. The
+    step-collapse check (a mean step below min(1e-6 s, T_rev / 20000) over 1000 steps) stops it at once."""
+    sim = make(["rub.clearance=1e-6", "rub.stiffness=1e12"], 5200.0)
+    t0 = time.perf_counter()
+    err, chunks = run_until_divergence(sim, chunk_s=0.01, n_max=20)
+    assert time.perf_counter() - t0 < 20.0  # the crawl takes minutes; detection 1000s of steps (~0.1 s)
+    assert "step size collapsed" in err.reason and "steps per revolution" in err.reason
+    assert 0.0 < err.t_s < 0.01 and np.all(np.isfinite(err.state))
+    assert str(err).startswith("simulation diverged at t =")
+
+
+def test_stiff_but_valid_contact_runs() -> None:
+    """The same contact at 3000 rpm, friction off, rests on the stator (a 1.4-µm orbit): steps stay large,
+    so the collapse check must not fire on it."""
+    sim = make(["rub.clearance=1e-6", "rub.stiffness=1e12", "rub.friction=0"], 3000.0)
+    ch = sim.advance(0.15)
+    assert np.all(np.isfinite(ch.q)) and sim.stats.steps < 5000

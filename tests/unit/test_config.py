@@ -10,10 +10,14 @@ from pathlib import Path
 
 import pytest
 
-from rotor_rig.config import (
+from rotor_rig.config import (  # _SECTIONS, _bound, _describe: the field rules, for their texts
+    _SECTIONS,
+    SPEED_USES,
     BearingConfig,
     DiskConfig,
     RigConfig,
+    _bound,
+    _describe,
     config_from_dict,
     config_to_dict,
     config_to_toml,
@@ -21,6 +25,7 @@ from rotor_rig.config import (
     load_config,
     parse_override,
     preset_path,
+    speed_range_rpm,
     validate_speed_rpm,
 )
 from rotor_rig.errors import ConfigError, RotorRigError
@@ -210,8 +215,18 @@ def test_n_nodes_follows_mesh() -> None:
 @pytest.mark.parametrize(
     ("override", "key", "fragment"),
     [
-        ("bearing.clearance=0", "bearing.clearance", "> 0 (m)"),
-        ("bearing.clearance=-1e-4", "bearing.clearance", "> 0 (m)"),
+        ("bearing.clearance=0", "bearing.clearance", "[1e-06, 0.01] (m)"),
+        ("bearing.clearance=-1e-4", "bearing.clearance", "[1e-06, 0.01] (m)"),
+        ("bearing.clearance=1e-300", "bearing.clearance", "[1e-06, 0.01] (m)"),
+        ("bearing.clearance=1e300", "bearing.clearance", "[1e-06, 0.01] (m)"),
+        ("bearing.radius=2", "bearing.radius", "(0, 1] (m)"),
+        ("bearing.length=2", "bearing.length", "(0, 1] (m)"),
+        ("bearing.viscosity=1e300", "bearing.viscosity", "(0, 10] (Pa s)"),
+        ("shaft.density=1e308", "shaft.density", "(0, 100000] (kg/m^3)"),
+        ("disk1.mass=1e308", "disk1.mass", "(0, 10000] (kg)"),
+        ("gravity.g=1e300", "gravity.g", "[0, 100] (m/s^2)"),
+        ("gravity.g=-1", "gravity.g", "[0, 100] (m/s^2)"),
+        ("rub.stiffness=1e15", "rub.stiffness", "(0, 1e+12] (N/m^1.5)"),
         ("rub.clearance=0.0", "rub.clearance", "> 0 (m)"),
         ("disk1.node=0", "disk1.node", "1..15"),
         ("disk1.node=16", "disk1.node", "1..15"),
@@ -223,7 +238,7 @@ def test_n_nodes_follows_mesh() -> None:
         ("shaft.n_elements=0", "shaft.n_elements", "1..200"),
         ("shaft.n_elements=201", "shaft.n_elements", "1..200"),
         ("disk1.eccentricity=-1e-3", "disk1.eccentricity", ">= 0"),
-        ("disk2.mass=0", "disk2.mass", "> 0 (kg)"),
+        ("disk2.mass=0", "disk2.mass", "(0, 10000] (kg)"),
         ("bearing.eps_max=1.0", "bearing.eps_max", "(0, 1)"),
         ("bearing.bushing_onset=0", "bearing.bushing_onset", "(0, 1)"),
         ("damping.rayleigh_a=-1", "damping.rayleigh_a", ">= 0"),
@@ -231,8 +246,11 @@ def test_n_nodes_follows_mesh() -> None:
         ("rub.dissipation=-0.1", "rub.dissipation", ">= 0"),
         ("solver.rtol=0.2", "solver.rtol", "(0, 0.1]"),
         ("solver.rtol=0", "solver.rtol", "(0, 0.1]"),
-        ("solver.steps_per_rev_min=7", "solver.steps_per_rev_min", ">= 8"),
-        ("solver.probe_rate_hz=0", "solver.probe_rate_hz", "> 0"),
+        ("solver.steps_per_rev_min=7", "solver.steps_per_rev_min", "8..4096"),
+        ("solver.steps_per_rev_min=100000000", "solver.steps_per_rev_min", "8..4096"),
+        ("solver.probe_rate_hz=0", "solver.probe_rate_hz", "[100, 1e+06] (Hz)"),
+        ("solver.probe_rate_hz=99", "solver.probe_rate_hz", "[100, 1e+06] (Hz)"),
+        ("solver.probe_rate_hz=1e9", "solver.probe_rate_hz", "[100, 1e+06] (Hz)"),
         ("solver.min_speed_rpm=-1", "solver.min_speed_rpm", ">= 0"),
         ("solver.max_speed_rpm=50", "solver.max_speed_rpm", "min_speed_rpm"),
         ("torsion.modes=15", "torsion.modes", "0..14"),
@@ -249,9 +267,9 @@ def test_range_errors(override: str, key: str, fragment: str) -> None:
 @pytest.mark.parametrize(
     ("override", "key", "fragment"),
     [
-        ("rub.stiffness=true", "rub.stiffness", "a finite number > 0"),  # bool is not a number
-        ("rub.stiffness=stiff", "rub.stiffness", "a finite number > 0"),  # a string is not a number
-        ('rub.stiffness="2e7"', "rub.stiffness", "a finite number > 0"),
+        ("rub.stiffness=true", "rub.stiffness", "a finite number in (0, 1e+12]"),  # bool is not a number
+        ("rub.stiffness=stiff", "rub.stiffness", "a finite number in (0, 1e+12]"),  # a string is not a number
+        ('rub.stiffness="2e7"', "rub.stiffness", "a finite number in (0, 1e+12]"),
         ("disk1.node=8.0", "disk1.node", "integer"),  # a float is not a node number
         ("disk1.node=true", "disk1.node", "integer"),
         ("rub.enabled=1", "rub.enabled", "true or false"),
@@ -369,6 +387,57 @@ def test_invalid_speed(cfg: RigConfig, speed: float) -> None:
 def test_speed_key_is_reported(cfg: RigConfig) -> None:
     with _raises("speed_rpm", "[0, 12000]"):
         validate_speed_rpm(-5.0, cfg, key="speed_rpm")
+
+
+@pytest.mark.parametrize(("use", "valid", "lo", "hi"), [
+    ("any", "[0, 12000]", 0.0, 12000.0),
+    ("linearise", "(0, 12000]", 1e-9, 12000.0),
+    ("integrate", "[100, 12000]", 100.0, 12000.0),
+])
+def test_speed_range_is_one_range_for_both_sides(cfg: RigConfig, use: str, valid: str, lo: float,
+                                                 hi: float) -> None:
+    """Issue 10 item 15: the range stated for a speed below it is the range stated for one above it, and
+    is what is accepted (``modes`` once said [0, 12000] for -100 and (0, 12000] for 0)."""
+    assert validate_speed_rpm(lo, cfg, use=use) == lo
+    assert validate_speed_rpm(hi, cfg, use=use) == hi
+    for bad in (-100.0, 0.0 if lo > 0 else -1e-9, 50.0 if lo == 100.0 else -50.0, 12000.5, float("nan")):
+        with _raises("--speed-rpm", valid, "rpm"):
+            validate_speed_rpm(bad, cfg, use=use)
+
+
+@pytest.mark.parametrize("use", SPEED_USES)
+def test_linear_bearings_accept_standstill_for_every_use(use: str) -> None:
+    cfg = load_config(overrides=["bearing.model=linear"])
+    assert speed_range_rpm(cfg, use)[:3] == (0.0, True, 12000.0)
+    assert validate_speed_rpm(0, cfg, use=use) == 0.0
+    with _raises("--speed-rpm", "[0, 12000]"):
+        validate_speed_rpm(-1.0, cfg, use=use)
+
+
+def test_stated_ranges_match_what_is_accepted() -> None:
+    """Every numeric key: a value at each stated bound is accepted exactly when the text says the bound is
+    included, and refused with that text otherwise (issue 10 item 15: no message may state another range)."""
+    n_el = load_config().shaft.n_elements
+    for name, cls in _SECTIONS.items():
+        for f in dataclasses.fields(cls):
+            rule = f.metadata["rule"]
+            if rule.kind not in ("float", "int"):
+                continue
+            key, text = f"{name}.{f.name}", _describe(rule, n_el)
+            for bound, closed in ((rule.lo, rule.lo_closed), (rule.hi, rule.hi_closed)):
+                b = _bound(bound, n_el)
+                if b is None:
+                    continue
+                value = int(b) if rule.kind == "int" else float(b)
+                try:
+                    load_config(overrides=[f"{key}={value!r}"])
+                    own_verdict = True
+                except ConfigError as exc:
+                    # Another key's check (a disk node beyond a shorter mesh) says nothing about this one.
+                    own_verdict = exc.key != key
+                    if not own_verdict:
+                        assert exc.valid == text, (key, value)
+                assert own_verdict == (closed or rule.kind == "int"), (key, value, text)
 
 
 # ----------------------------------------------------------------------------------------------------------

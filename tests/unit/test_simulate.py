@@ -97,6 +97,45 @@ def test_bad_arguments_name_themselves(reduced, kwargs: dict, key: str) -> None:
     assert info.value.key == key
 
 
+@pytest.mark.parametrize(
+    ("kwargs", "key", "fragment"),
+    [
+        ({"fs_hz": 1e12}, "fs_hz", "[100, 1e+06] (Hz)"),
+        ({"fs_hz": 99.0}, "fs_hz", "[100, 1e+06] (Hz)"),
+        ({"duration_s": 1e9}, "duration_s", "solver steps, more than the limit of 1e+08"),
+        ({"transient_revs": 10**12}, "transient_revs", "3.2e+13 solver steps"),
+        ({"fs_hz": 1e6, "duration_s": 1e4}, "duration_s", "fits in memory"),
+    ],
+)
+def test_work_and_memory_are_bounded_up_front(reduced, kwargs: dict, key: str, fragment: str) -> None:
+    """Issue 10 items 11-12: refused in milliseconds instead of a MemoryError or an endless run."""
+    args = {"speed_rpm": 3000.0, "duration_s": 0.05, "transient_revs": 5, "fs_hz": None} | kwargs
+    with pytest.raises(ConfigError) as info:
+        run_constant_speed(reduced.model.config, reduced=reduced, **args)
+    assert info.value.key == key and fragment in str(info.value)
+
+
+def test_memory_estimate_names_the_part_that_does_not_fit() -> None:
+    gib = 1 << 30
+    # 1 s at 1 MHz: 1e6 samples of 2 x 18 values, twice, plus the result arrays: 0.8 GiB.
+    simulate.check_output_memory(18, 1.0, 0.0, 1e6, available_bytes=gib)
+    with pytest.raises(ConfigError) as info:
+        simulate.check_output_memory(18, 2.0, 0.0, 1e6, available_bytes=gib)
+    assert info.value.key == "duration_s" and "1.61 GiB, more than the 1 GiB available" in str(info.value)
+    # A long transient at a high rate: its 0.5-s pieces, not the short recording, are what do not fit.
+    with pytest.raises(ConfigError) as info:
+        simulate.check_output_memory(18, 0.01, 100.0, 1e6, available_bytes=gib // 4)
+    assert info.value.key == "fs_hz" and "0.5-s piece" in str(info.value)
+
+
+def test_largest_allowed_work_is_accepted() -> None:
+    cfg = load_config()
+    steps_per_s = 3000.0 / 60 * cfg.solver.steps_per_rev_min
+    simulate._check_work(cfg, 3000.0, simulate.MAX_SOLVER_STEPS / steps_per_s, 0)
+    with pytest.raises(ConfigError):
+        simulate._check_work(cfg, 3000.0, 1.01 * simulate.MAX_SOLVER_STEPS / steps_per_s, 0)
+
+
 def test_npz_round_trip(short_run, tmp_path) -> None:
     path = save_npz(short_run, tmp_path / "deep" / "run.npz")
     assert path.is_file()
