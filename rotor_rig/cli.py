@@ -23,6 +23,7 @@ import datetime as _dt
 import importlib
 import json
 import math
+import re
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -32,6 +33,7 @@ from typing import TYPE_CHECKING, NoReturn
 from . import __version__
 from .config import RigConfig, config_to_toml, load_config, validate_speed_rpm
 from .errors import ConfigError, DivergenceError, RotorRigError
+from .output_paths import check_output_dir, check_output_file
 
 if TYPE_CHECKING:
     from .model import RotorModel
@@ -53,6 +55,7 @@ UNBALANCE_GRID_RPM = 10.0  # as in MODEL.md §15.4
 # run_constant_speed names its arguments in errors; the CLI reports the flag the user typed.
 _SIMULATE_FLAGS = {"speed_rpm": "--speed-rpm", "duration_s": "--duration-s",
                    "transient_revs": "--transient-revs", "fs_hz": "--fs-hz"}
+_ARG_NAME = re.compile(r"(?<![\w.])(" + "|".join(_SIMULATE_FLAGS) + r")\b")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -87,12 +90,7 @@ def _speed_range(cfg: RigConfig, lo_hi: Sequence[float], key: str = "--speed-ran
 
 
 def _mode_speed(cfg: RigConfig, speed_rpm: float) -> float:
-    speed = validate_speed_rpm(speed_rpm, cfg, "--speed-rpm")
-    if cfg.bearing.model == "capone" and speed <= 0:
-        top = cfg.solver.max_speed_rpm
-        raise ConfigError("--speed-rpm", speed_rpm,
-                          f"a finite speed in (0, {top:g}] (rpm; the oil film needs rotation)")
-    return speed
+    return validate_speed_rpm(speed_rpm, cfg, "--speed-rpm", use="linearise")
 
 
 def _json(obj: object) -> None:
@@ -198,6 +196,7 @@ def _cmd_campbell(args: argparse.Namespace, cfg: RigConfig) -> int:
         raise ConfigError("--points", args.points, "an integer >= 2")
     if args.n_modes < 1:
         raise ConfigError("--n-modes", args.n_modes, "an integer >= 1")
+    check_output_file(args.out, "--out")
     model = build_model(cfg)
     data = campbell(model, np.linspace(lo, hi, args.points), n_modes=args.n_modes, max_frequency_hz=max_hz)
     crit = _critical_speeds(model, (lo, hi))
@@ -242,13 +241,20 @@ def _run(cfg: RigConfig, speed_rpm: float, duration_s: float, transient_revs: in
         return run_constant_speed(cfg, speed_rpm, duration_s, transient_revs, fs_hz)
     except ConfigError as exc:
         if exc.key in _SIMULATE_FLAGS:
-            raise ConfigError(_SIMULATE_FLAGS[exc.key], exc.value, exc.valid) from None
+            # The text may name the other arguments too ("shorten duration_s or lower fs_hz"); a name
+            # inside a config key (solver.max_speed_rpm) is left alone.
+            valid = _ARG_NAME.sub(lambda m: _SIMULATE_FLAGS[m.group(0)], exc.valid)
+            raise ConfigError(_SIMULATE_FLAGS[exc.key], exc.value, valid) from None
         raise
 
 
 def _cmd_simulate(args: argparse.Namespace, cfg: RigConfig) -> int:
     from .simulate import save_npz
 
+    if args.out is not None:
+        check_output_file(args.out, "--out")
+    if args.figures is not None:
+        check_output_dir(args.figures, "--figures")
     result = _run(cfg, args.speed_rpm, args.duration_s, args.transient_revs, args.fs_hz)
     written = []
     if args.out is not None:
@@ -286,6 +292,7 @@ def _cmd_run_default(args: argparse.Namespace, cfg: RigConfig) -> int:
     from .plots import save_run_figures
     from .simulate import save_npz
 
+    check_output_dir(args.out, "--out")
     result = _run(cfg, DEFAULT_SPEED_RPM, DEFAULT_DURATION_S, DEFAULT_TRANSIENT_REVS, None)
     run_dir = _new_run_dir(Path(args.out))
     files = [save_npz(result, run_dir / "run.npz")]

@@ -15,6 +15,7 @@ from pathlib import Path
 
 from .config import RigConfig, list_presets, load_config, preset_path
 from .errors import ConfigError
+from .output_paths import check_output_dir
 
 
 def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
@@ -49,6 +50,7 @@ def run(args: argparse.Namespace, cfg: RigConfig) -> int:
         preset = args.preset
     elif args.config is not None:
         preset = f"nan2025 + {args.config}"
+    check_output_dir(args.out, "--out")
     settings = ReproductionSettings.quick() if args.quick else ReproductionSettings.paper()
     bars: list[ProgressBar] = []
 

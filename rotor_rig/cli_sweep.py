@@ -16,6 +16,7 @@ from pathlib import Path
 
 from .config import RigConfig, validate_speed_rpm
 from .errors import ConfigError
+from .output_paths import check_output_dir
 
 
 def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
@@ -63,10 +64,7 @@ def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser)
 
 def _check_speed(speed_rpm: float, cfg: RigConfig, flag: str) -> None:
     """A run speed within the rig's range and, on the oil film, above the speed that carries the rotor."""
-    validate_speed_rpm(speed_rpm, cfg, flag)
-    if cfg.bearing.model == "capone" and speed_rpm < cfg.solver.min_speed_rpm:
-        raise ConfigError(flag, speed_rpm, f"a speed >= solver.min_speed_rpm = {cfg.solver.min_speed_rpm:g} "
-                                           "rpm (the oil film cannot carry the rotor below)")
+    validate_speed_rpm(speed_rpm, cfg, flag, use="integrate")
 
 
 def _show_values(text: str) -> list[float]:
@@ -96,7 +94,11 @@ def run(args: argparse.Namespace, cfg: RigConfig) -> int:
         check_scheduler_address(args.scheduler)
     if not (math.isfinite(args.connect_timeout) and args.connect_timeout > 0):
         raise ConfigError("--connect-timeout", args.connect_timeout, "a number of seconds > 0")
+    check_output_dir(args.out, "--out")
     show = _show_values(args.show)
+    # Checked before SweepSpec, whose own check (> 0) does not know the rig's range: one range per flag.
+    _check_speed(args.start if args.kind == "speed" else args.speed_rpm, cfg,
+                 "--start" if args.kind == "speed" else "--speed-rpm")
     directions = ("up", "down") if args.direction == "both" else (args.direction,)
     spec = SweepSpec.from_range(args.kind, args.start, args.stop, args.step, speed_rpm=args.speed_rpm,
                                 transient_revs=args.transient_revs, recorded_revs=args.recorded_revs,

@@ -27,6 +27,7 @@ from rotor_rig import cli
 from rotor_rig.simulate import ARRAY_FIELDS, load_npz
 
 SHORT_RUN = ["--speed-rpm", "5200", "--duration-s", "0.2", "--transient-revs", "20"]
+SIM = ["simulate", "--speed-rpm", "3000", "--duration-s", "0.05", "--transient-revs", "5"]  # issue 10's base
 SUMMARY_KEYS = {"max_disk2_radius_m", "contact_fraction", "max_eccentricity_ratio", "spectral_lines", "rtf",
                 "speed_rpm", "duration_s", "transient_revs", "poincare_points", "steps", "rejected_steps"}
 RUN_FIGURES = ("orbit.png", "poincare.png", "spectrum.png", "overview.png")
@@ -226,14 +227,23 @@ def test_run_directories_never_collide(tmp_path: Path, monkeypatch: pytest.Monke
 @pytest.mark.parametrize(
     ("argv", "key", "valid"),
     [
-        (["modes", "--speed-rpm", "5200", "--set", "bearing.clearance=0"], "bearing.clearance", "> 0"),
+        (["modes", "--speed-rpm", "5200", "--set", "bearing.clearance=0"], "bearing.clearance",
+         "[1e-06, 0.01]"),
         (["modes", "--speed-rpm", "5200", "--set", "rub.clearance=-1e-3"], "rub.clearance", "> 0"),
         (["modes", "--speed-rpm", "5200", "--set", "disk1.node=16"], "disk1.node", "1..15"),
         (["modes", "--speed-rpm", "5200", "--set", "bearing.nodes=[0,13]"], "bearing.nodes", "1..15"),
-        (["modes", "--speed-rpm", "-100"], "--speed-rpm", "[0, 12000]"),
+        # One range per command, the one it accepts, whichever side the speed misses (issue 10 item 15).
+        (["modes", "--speed-rpm", "-100"], "--speed-rpm", "(0, 12000]"),
         (["modes", "--speed-rpm", "0"], "--speed-rpm", "(0, 12000]"),
-        (["simulate", "--speed-rpm", "-5200"], "--speed-rpm", "[0, 12000]"),
+        (["modes", "--speed-rpm", "12001"], "--speed-rpm", "(0, 12000]"),
+        (["simulate", "--speed-rpm", "-5200"], "--speed-rpm", "[100, 12000]"),
+        (["simulate", "--speed-rpm", "-100"], "--speed-rpm", "[100, 12000]"),
+        (["simulate", "--speed-rpm", "0"], "--speed-rpm", "[100, 12000]"),
         (["simulate", "--speed-rpm", "50"], "--speed-rpm", "[100, 12000]"),
+        (["simulate", "--speed-rpm", "12001"], "--speed-rpm", "[100, 12000]"),
+        (["sweep", "speed", "--start", "0", "--stop", "3000", "--step", "100", "--out", "s"], "--start",
+         "[100, 12000]"),
+        (["simulate", "--speed-rpm", "-1", "--set", "bearing.model=linear"], "--speed-rpm", "[0, 12000]"),
         (["simulate", "--speed-rpm", "5200", "--set", "rub.stiffnes=1e7"], "rub.stiffnes", "known keys"),
         (["simulate", "--speed-rpm", "5200", "--set", "rotor.speed=1"], "rotor", "known sections"),
         (["simulate", "--speed-rpm", "5200", "--set", "rub.stiffness=stiff"], "rub.stiffness", "number"),
@@ -244,7 +254,7 @@ def test_run_directories_never_collide(tmp_path: Path, monkeypatch: pytest.Monke
         (["simulate", "--speed-rpm", "5200", "--duration-s", "inf"], "--duration-s", "finite number > 0"),
         (["simulate", "--speed-rpm", "5200", "--duration-s", "-1"], "--duration-s", "finite number > 0"),
         (["simulate", "--speed-rpm", "5200", "--transient-revs", "-3"], "--transient-revs", ">= 0"),
-        (["simulate", "--speed-rpm", "5200", "--fs-hz", "0"], "--fs-hz", "> 0"),
+        (["simulate", "--speed-rpm", "5200", "--fs-hz", "0"], "--fs-hz", "[100, 1e+06] (Hz)"),
         (["simulate", "--speed-rpm", "fast"], "--speed-rpm", "invalid float value"),
         (["simulate", "--speed-rpm", "5200", "--config", "/nonexistent/rig.toml"], "--config", "TOML file"),
         (["critical", "--speed-range-rpm", "4000", "3000"], "--speed-range-rpm", "LO < HI"),
@@ -252,6 +262,44 @@ def test_run_directories_never_collide(tmp_path: Path, monkeypatch: pytest.Monke
         (["bench", "--set", "rub.clearance=0"], "rub.clearance", "> 0"),
         (["simulate"], "--speed-rpm", "required"),
         (["no-such-command"], "COMMAND", "choose from"),
+        # Issue 10 item 11: rates bounded, memory estimated up front, force-law errors as ConfigErrors.
+        ([*SIM, "--set", "solver.probe_rate_hz=1e9"], "solver.probe_rate_hz", "[100, 1e+06] (Hz)"),
+        ([*SIM, "--fs-hz", "1e12"], "--fs-hz", "[100, 1e+06] (Hz)"),
+        ([*SIM, "--fs-hz", "1e6", "--duration-s", "1e4"], "--duration-s", "TiB, more than the"),
+        ([*SIM, "--set", "gravity.g=1e300"], "gravity.g", "[0, 100] (m/s^2)"),
+        ([*SIM, "--set", "shaft.density=1e308"], "shaft.density", "(0, 100000] (kg/m^3)"),
+        ([*SIM, "--set", "disk1.mass=1e308"], "disk1.mass", "(0, 10000] (kg)"),
+        ([*SIM, "--set", "bearing.clearance=1e-300"], "bearing.clearance", "[1e-06, 0.01] (m)"),
+        ([*SIM, "--set", "bearing.viscosity=1e300"], "bearing.viscosity", "(0, 10] (Pa s)"),
+        ([*SIM, "--set", "bearing.viscosity=1e-30"], "bearing.viscosity",
+         "a film that carries the static load"),
+        (["modes", "--speed-rpm", "3000", "--set", "bearing.viscosity=1e-30"], "bearing.viscosity",
+         "a film that carries the static load"),
+        ([*SIM, "--set", "bearing.nodes=[1,2]"], "bearing.nodes", "carry the rotor from below"),
+        # Item 12: what cannot finish is refused before it starts, naming the flag, estimate and limit.
+        ([*SIM, "--set", "solver.steps_per_rev_min=100000000"], "solver.steps_per_rev_min", "8..4096"),
+        ([*SIM, "--duration-s", "1e9"], "--duration-s", "1.6e+12 solver steps, more than the limit of 1e+08"),
+        ([*SIM, "--transient-revs", "1000000000000"], "--transient-revs",
+         "3.2e+13 solver steps, more than the limit of 1e+08"),
+        ([*SIM[:2], "5200", *SIM[3:], "--set", "rub.clearance=1e-9", "--set", "rub.stiffness=1e15"],
+         "rub.stiffness", "(0, 1e+12] (N/m^1.5)"),
+        ([*SIM[:2], "0", *SIM[3:], "--set", "bearing.model=linear"], "--transient-revs",
+         "at --speed-rpm = 0"),
+        # Item 14: every output path checked before any work, naming the flag.
+        ([*SIM, "--out", "/dev/null/x.npz"], "--out", "(/dev/null is not a directory)"),
+        ([*SIM, "--out", "."], "--out", "a file path, not an existing directory"),
+        ([*SIM, "--out", "/dev/null"], "--out", "a regular file path"),
+        ([*SIM, "--figures", "/dev/null/figs"], "--figures", "(/dev/null is not a directory)"),
+        (["campbell", "--out", "/dev/null/x.png"], "--out", "(/dev/null is not a directory)"),
+        (["run-default", "--out", "/dev/null/rd"], "--out", "(/dev/null is not a directory)"),
+        (["sweep", "speed", "--start", "3000", "--stop", "3100", "--step", "50", "--out", "/dev/null/s"],
+         "--out", "(/dev/null is not a directory)"),
+        (["reproduce", "--out", "/dev/null/r"], "--out", "(/dev/null is not a directory)"),
+        (["scenarios", "--out", "/dev/null/s"], "--out", "(/dev/null is not a directory)"),
+        (["run", "--out", "/dev/null/x"], "--out", "(/dev/null is not a directory)"),
+        (["up", "--record", "/dev/null/x"], "--record", "(/dev/null is not a directory)"),
+        (["up", "--no-record", "--view-rrd", "/dev/null/x.rrd"], "--view-rrd",
+         "(/dev/null is not a directory)"),
     ],
 )
 def test_bad_input_exits_2_with_one_line(capsys: pytest.CaptureFixture[str], tmp_path: Path,
@@ -292,6 +340,16 @@ def test_divergence_exits_3_with_one_line(capsys: pytest.CaptureFixture[str]) ->
     code, _, err = run(capsys, "simulate", *SHORT_RUN, "--set", "solver.divergence_eps=0.5")
     assert code == 3
     assert err.count("\n") == 1 and "diverged at t = " in err and "eccentricity" in err
+
+
+def test_collapsed_step_exits_3_with_one_line(capsys: pytest.CaptureFixture[str]) -> None:
+    """Issue 10 item 12: k_r = 1e12 against a 1-µm gap crawled for minutes with no output; now the step
+    collapse is a divergence with its time, reported at once."""
+    t0 = time.perf_counter()
+    code, _, err = run(capsys, *SIM[:2], "5200", *SIM[3:], "--set", "rub.clearance=1e-6",
+                       "--set", "rub.stiffness=1e12")
+    assert code == 3 and time.perf_counter() - t0 < 30.0
+    assert err.count("\n") == 1 and "diverged at t = 0.00" in err and "step size collapsed" in err
 
 
 def test_missing_benchmark_exits_1(capsys: pytest.CaptureFixture[str],
@@ -339,7 +397,7 @@ def test_console_script_bad_input(tmp_path: Path) -> None:
     argv = [*console_script(), "simulate", "--speed-rpm", "5200", "--set", "bearing.clearance=0"]
     proc = subprocess.run(argv, cwd=tmp_path, capture_output=True, text=True, timeout=120)
     assert proc.returncode == 2
-    assert proc.stderr.count("\n") == 1 and "bearing.clearance" in proc.stderr and "> 0" in proc.stderr
+    assert proc.stderr.count("\n") == 1 and "bearing.clearance" in proc.stderr and "[1e-06" in proc.stderr
     assert proc.stdout == ""
 
 
