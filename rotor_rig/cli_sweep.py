@@ -13,10 +13,14 @@ import math
 import os
 import re
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from .config import RigConfig, validate_speed_rpm
 from .errors import ConfigError
 from .output_paths import check_output_dir
+
+if TYPE_CHECKING:
+    from .sweeps import SweepSpec
 
 
 def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
@@ -65,6 +69,42 @@ def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser)
 def _check_speed(speed_rpm: float, cfg: RigConfig, flag: str) -> None:
     """A run speed within the rig's range and, on the oil film, above the speed that carries the rotor."""
     validate_speed_rpm(speed_rpm, cfg, flag, use="integrate")
+
+
+def _check_run_size(cfg: RigConfig, spec: SweepSpec, local_workers: int | None) -> None:
+    """Refuse, before the first value, a sweep whose runs cannot finish or whose buffers do not fit.
+
+    Each value takes up to ``transient + chaos`` revolutions, at least ``solver.steps_per_rev_min`` solver
+    steps each (limit :data:`rotor_rig.simulate.MAX_SOLVER_STEPS`); the longest of its ``advance`` calls
+    holds ``POINTS_PER_REV`` samples per revolution, in each of ``local_workers`` processes at once (not
+    checked on a Dask cluster, ``None``: its workers' memory is not this machine's).
+    """
+    from .model import build_model
+    from .reduced_model import reduce_model
+    from .simulate import MAX_SOLVER_STEPS, available_memory_bytes, size_text
+    from .sweeps import POINTS_PER_REV
+
+    spr = cfg.solver.steps_per_rev_min
+    revs = {"--transient-revs": spec.transient_revs, "--chaos-revs": spec.chaos_revs}
+    flag = max(revs, key=lambda k: revs[k])
+    steps = (spec.transient_revs + spec.chaos_revs) * spr
+    if steps > MAX_SOLVER_STEPS:
+        raise ConfigError(flag, revs[flag], f"runs that can finish: a value takes up to "
+                                            f"{spec.transient_revs} transient + {spec.chaos_revs} recorded "
+                                            "revolutions x "
+                                            f"solver.steps_per_rev_min = {spr}, {steps:.3g} solver steps, "
+                                            f"more than the limit of {MAX_SOLVER_STEPS:.0e}")
+    if local_workers is None:
+        return
+    n = reduce_model(build_model(cfg)).n
+    # The call's output buffer and the Chunk built from it: 2 x (2n + 3) values per sample.
+    need = local_workers * revs[flag] * POINTS_PER_REV * 8 * 2 * (2 * n + 3)
+    limit = available_memory_bytes()
+    if need > limit:
+        raise ConfigError(flag, revs[flag], f"runs that fit in memory: {revs[flag]} revolutions at "
+                                            f"{POINTS_PER_REV} samples each in {local_workers} processes "
+                                            f"need about {size_text(need)}, more than the "
+                                            f"{size_text(limit)} available")
 
 
 def _show_values(text: str) -> list[float]:
@@ -116,9 +156,11 @@ def run(args: argparse.Namespace, cfg: RigConfig) -> int:
                 config_for(cfg, args.kind, v)  # the same validation as --set
             except ConfigError as err:
                 raise ConfigError(flag, v, f"{err.valid} ({err.key})") from None
+    workers = args.workers or os.cpu_count() or 1
+    _check_run_size(cfg, spec, None if args.scheduler is not None else min(workers, len(spec.values)))
     bar = ProgressBar(f"{args.kind} sweep")
     try:
-        result = run_sweep(cfg, spec, workers=args.workers or os.cpu_count(), scheduler=args.scheduler,
+        result = run_sweep(cfg, spec, workers=workers, scheduler=args.scheduler,
                            progress=bar, connect_timeout_s=args.connect_timeout)
     finally:
         bar.close()

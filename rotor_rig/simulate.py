@@ -33,8 +33,8 @@ from .signal.spectrum import dominant_lines, order_spectrum
 from .solver.simulator import Chunk, Simulator
 from .speed import SpeedProfile
 
-__all__ = ["ARRAY_FIELDS", "MAX_SOLVER_STEPS", "SimulationResult", "check_output_memory", "load_npz",
-           "run_constant_speed", "save_npz", "summarize"]
+__all__ = ["ARRAY_FIELDS", "MAX_SOLVER_STEPS", "SimulationResult", "available_memory_bytes",
+           "check_output_memory", "load_npz", "run_constant_speed", "save_npz", "size_text", "summarize"]
 
 # Spectral lines kept in the summary, and the floor below which a bin is not a line (relative to the largest).
 N_LINES = 5
@@ -152,7 +152,7 @@ def _check_work(cfg: RigConfig, speed_rpm: float, duration_s: float, transient_r
                                   f"{MAX_SOLVER_STEPS:.0e} (about an hour at 25 000-50 000 steps/s)")
 
 
-def _available_memory_bytes() -> int:
+def available_memory_bytes() -> int:
     """Memory a run may use: MemAvailable of /proc/meminfo where there is one, else the physical memory."""
     try:
         with open("/proc/meminfo", encoding="ascii") as fh:
@@ -167,7 +167,8 @@ def _available_memory_bytes() -> int:
         return 1 << 62  # unknown: do not refuse
 
 
-def _size_text(n_bytes: float) -> str:
+def size_text(n_bytes: float) -> str:
+    """``n_bytes`` in B, KiB ... PiB, three significant digits."""
     for unit in ("B", "KiB", "MiB", "GiB", "TiB", "PiB"):
         if n_bytes < 1024 or unit == "PiB":
             return f"{n_bytes:.3g} {unit}"
@@ -195,7 +196,7 @@ def check_output_memory(n_coordinates: int, duration_s: float, transient_s: floa
     ConfigError
         Key ``"duration_s"`` when the recording is too large, ``"fs_hz"`` when a transient piece is.
     """
-    limit = _available_memory_bytes() if available_bytes is None else available_bytes
+    limit = available_memory_bytes() if available_bytes is None else available_bytes
     per_chunk_sample = 8 * (2 * n_coordinates + 3)
     n_rec = duration_s * fs_hz
     recorded = n_rec * (2 * per_chunk_sample + 8 * _FLOATS_PER_SAMPLE_EXTRA)
@@ -206,11 +207,11 @@ def check_output_memory(n_coordinates: int, duration_s: float, transient_s: floa
     if recorded >= transient:
         raise ConfigError("duration_s", duration_s,
                           f"a recording that fits in memory: {n_rec:.3g} samples at {fs_hz:g} Hz need about "
-                          f"{_size_text(recorded)}, more than the {_size_text(limit)} available (shorten "
+                          f"{size_text(recorded)}, more than the {size_text(limit)} available (shorten "
                           "duration_s or lower fs_hz)")
     raise ConfigError("fs_hz", fs_hz, f"a sample rate whose transient pieces fit in memory: {n_piece:.3g} "
-                                      f"samples per {CHUNK_S:g}-s piece need about {_size_text(transient)}, "
-                                      f"more than the {_size_text(limit)} available")
+                                      f"samples per {CHUNK_S:g}-s piece need about {size_text(transient)}, "
+                                      f"more than the {size_text(limit)} available")
 
 
 def run_constant_speed(cfg: RigConfig, speed_rpm: float, duration_s: float, transient_revs: float = 0,

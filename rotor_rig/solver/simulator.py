@@ -100,7 +100,8 @@ class Simulator:
     profile : SpeedProfile
         Commanded speed; its start speed sets the static equilibrium the run starts from.
     fs_hz : float, optional
-        Output sample rate [Hz], in ``config.PROBE_RATE_RANGE_HZ`` (default ``solver.probe_rate_hz``).
+        Output sample rate [Hz], > 0 and at most the top of ``config.PROBE_RATE_RANGE_HZ`` (default
+        ``solver.probe_rate_hz``).
     rtol : float, optional
         Relative tolerance (default ``solver.rtol``).
     method : str, optional
@@ -116,10 +117,11 @@ class Simulator:
         sc = cfg.solver
         self.reduced = reduced
         self.fs_hz = float(sc.probe_rate_hz if fs_hz is None else fs_hz)
-        lo, hi = PROBE_RATE_RANGE_HZ
-        if not (np.isfinite(self.fs_hz) and lo <= self.fs_hz <= hi):
-            raise ConfigError("fs_hz", fs_hz, f"a finite sample rate in [{lo:g}, {hi:g}] (Hz), the range of "
-                                              "solver.probe_rate_hz")
+        # Only the top of solver.probe_rate_hz's range (memory): sweeps sample 64 times per revolution,
+        # below 100 Hz for a slow run on linear bearings.
+        hi = PROBE_RATE_RANGE_HZ[1]
+        if not (np.isfinite(self.fs_hz) and 0 < self.fs_hz <= hi):
+            raise ConfigError("fs_hz", fs_hz, f"a finite sample rate in (0, {hi:g}] (Hz)")
         self.rtol = float(sc.rtol if rtol is None else rtol)
         self._tab = TABLEAUS[sc.method if method is None else method]
         self._profile = profile

@@ -141,3 +141,14 @@ def test_stiff_but_valid_contact_runs() -> None:
     sim = make(["rub.clearance=1e-6", "rub.stiffness=1e12", "rub.friction=0"], 3000.0)
     ch = sim.advance(0.15)
     assert np.all(np.isfinite(ch.q)) and sim.stats.steps < 5000
+
+
+def test_sample_rate_is_bounded_above_only() -> None:
+    """The top of solver.probe_rate_hz's range bounds the Simulator's buffers (1e9 Hz asked for 26.8 GiB);
+    low rates stay allowed: a sweep samples 64 times per revolution, 50 Hz at 47 rpm on linear bearings."""
+    red = reduce_model(build_model(load_config(overrides=["bearing.model=linear"])))
+    with pytest.raises(ConfigError) as info:
+        Simulator(red, SpeedProfile.constant(3000.0), fs_hz=1e9)
+    assert info.value.key == "fs_hz" and "(0, 1e+06] (Hz)" in str(info.value)
+    ch = Simulator(red, SpeedProfile.constant(47.0), fs_hz=50.0).advance(0.1)
+    assert len(ch.t_s) == 5

@@ -285,6 +285,12 @@ def test_run_directories_never_collide(tmp_path: Path, monkeypatch: pytest.Monke
          "rub.stiffness", "(0, 1e+12] (N/m^1.5)"),
         ([*SIM[:2], "0", *SIM[3:], "--set", "bearing.model=linear"], "--transient-revs",
          "at --speed-rpm = 0"),
+        (["sweep", "speed", "--start", "3000", "--stop", "3100", "--step", "50", "--out", "s",
+          "--transient-revs", "1000000000000"], "--transient-revs", "3.2e+13 solver steps"),
+        (["sweep", "speed", "--start", "3000", "--stop", "3100", "--step", "50", "--out", "s",
+          "--chaos-revs", "100000000"], "--chaos-revs", "3.2e+09 solver steps"),
+        (["sweep", "speed", "--start", "3000", "--stop", "3100", "--step", "50", "--out", "s", "--workers",
+          "2", "--transient-revs", "3000000"], "--transient-revs", "in 2 processes need about 223 GiB"),
         # Item 14: every output path checked before any work, naming the flag.
         ([*SIM, "--out", "/dev/null/x.npz"], "--out", "(/dev/null is not a directory)"),
         ([*SIM, "--out", "."], "--out", "a file path, not an existing directory"),
