@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 import sys
+from dataclasses import replace
 
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -33,6 +34,10 @@ from rotor_rig.diagnostics import Event, Features, Monitor
 from rotor_rig.errors import ConfigError
 
 SUBSCRIBER_DEPTH = 1000  # deep reader queues: a busy monitor must not lose blocks (a gap is a sensor fault)
+# Revolutions' features the monitor keeps (`Monitor.features`). The node publishes each revolution's as it is
+# analysed and never reads them back, so it keeps few: the library's default (100 000, for offline use) at
+# ~5.7 kB a revolution grew the node by ~12 MiB per minute at 3000 rpm until the cap, ~0.5 GiB.
+LIVE_HISTORY = 100
 
 
 def _key(e: Event) -> tuple:
@@ -76,7 +81,7 @@ class DiagnosticsNode(Node):
         if not (math.isfinite(self.period_s) and self.period_s > 0):
             raise ConfigError("diagnostics_period_s", self.period_s, "a period > 0 s (simulation time)")
         cfg = load_config(config_file or None, list(overrides))
-        self.monitor = Monitor(monitor_config(cfg))
+        self.monitor = Monitor(replace(monitor_config(cfg), history=LIVE_HISTORY))
         self.tracker = EventTracker()
         self.details: dict[tuple[str, str], str] = {}  # (probe, condition) -> detail of the open event
         self.t_data = -math.inf  # latest data time seen (s)
