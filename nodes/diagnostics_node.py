@@ -36,7 +36,7 @@ from rotor_rig.errors import ConfigError
 SUBSCRIBER_DEPTH = 1000  # deep reader queues: a busy monitor must not lose blocks (a gap is a sensor fault)
 # Revolutions' features the monitor keeps (`Monitor.features`). The node publishes each revolution's as it is
 # analysed and never reads them back, so it keeps few: the library's default (100 000, for offline use) at
-# ~5.7 kB a revolution grew the node by ~12 MiB per minute at 3000 rpm until the cap, ~0.5 GiB.
+# ~4 kB a revolution (8 channels) grew the node by ~12 MiB per minute at 3000 rpm until the cap, ~0.4 GiB.
 LIVE_HISTORY = 100
 
 

@@ -1,7 +1,7 @@
 """The diagnostics node's monitor keeps bounded state over a long feed (issue 10, item 4).
 
 The node grew ~110 MiB in its first minutes: `Monitor.features` kept up to 100 000 revolutions' features
-(~5.7 kB each) that the node publishes and never reads back. The node now keeps `LIVE_HISTORY`; here the
+(~4 kB each with the rig's 8 channels) that the node publishes and never reads back. The node now keeps `LIVE_HISTORY`; here the
 node's own monitor settings are fed a steady synthetic run in process (no ROS graph) and the memory Python
 holds is measured with tracemalloc after the detectors' windows have filled.
 """
@@ -65,7 +65,7 @@ def test_the_live_monitor_keeps_bounded_state() -> None:
         tracemalloc.stop()
     assert state["done"] >= warm + 300
     per_rev = (after - before) / 300
-    # Unbounded retention costs ~5 700 B a revolution (the features alone); allow allocator noise.
+    # Unbounded retention costs ~2 500 B a revolution here (4 channels; the features alone); allow noise.
     assert per_rev < 500, f"{per_rev:.0f} B retained per revolution"
     assert len(m.features) == LIVE_HISTORY
     assert not m.events  # a clean steady run: the feed itself is sound
