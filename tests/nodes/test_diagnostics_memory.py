@@ -1,10 +1,9 @@
 """The diagnostics node's monitor keeps bounded state over a long feed (issue 10, item 4).
 
 The node grew ~110 MiB in its first minutes: `Monitor.features` kept up to 100 000 revolutions' features
-(~4 kB each with the rig's 8 channels) that the node publishes and never reads back. The node now keeps `LIVE_HISTORY`; here the
-node's own monitor settings are fed a steady synthetic run in process (no ROS graph) and the memory Python
-holds is measured with tracemalloc after the detectors' windows have filled.
-"""
+(~4 kB each with the rig's 8 channels) that the node publishes and never reads back. The node now keeps
+`LIVE_HISTORY`; here the node's own monitor settings are fed a steady synthetic run in process (no ROS
+graph) and the memory Python holds is measured with tracemalloc after the detectors' windows have filled."""
 
 from __future__ import annotations
 
