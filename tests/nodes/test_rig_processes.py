@@ -89,29 +89,35 @@ def _read_bag(bag_dir: Path) -> dict[str, int]:
     return counts
 
 
-def test_kill_9_of_up_ends_every_node_and_the_bag_is_closed(ros_env, ros_domain_id, tmp_path) -> None:
-    """Item 1: ``kill -9`` of ``rotor-rig up`` (which cannot clean up) still ends every node within
-    seconds, the recorder closing its bag (readable, metadata.yaml counting every message)."""
+@pytest.mark.parametrize("command", ["up", "run"])
+def test_kill_9_of_the_supervisor_ends_every_node_and_the_bag_is_closed(ros_env, ros_domain_id, tmp_path,
+                                                                        command) -> None:
+    """Item 1: ``kill -9`` of ``rotor-rig up`` / ``run`` (which cannot clean up) still ends every node
+    within seconds, the recorder closing its bag (readable, metadata.yaml counting every message)."""
     run_dir = tmp_path / "rig"
-    log = tmp_path / "up.log"
+    log = tmp_path / f"{command}.log"
+    d = ["--domain-id", str(ros_domain_id)]
+    if command == "up":
+        argv, n_nodes = ["up", "--record", str(run_dir), *d], 4  # recorder, diagnostics, speed, simulator
+    else:
+        argv, n_nodes = ["run", "--profile", "hold:2000:60", "--rtf", "1", "--out", str(run_dir), *d], 3
     with log.open("w") as f:
-        up = subprocess.Popen(_rotor_rig("up", "--record", str(run_dir), "--domain-id", str(ros_domain_id)),
-                              env=ros_env, stdout=f, stderr=subprocess.STDOUT)
+        sup = subprocess.Popen(_rotor_rig(*argv), env=ros_env, stdout=f, stderr=subprocess.STDOUT)
     children: list = []
     try:
-        _wait_for_line(log, "rig up on ROS_DOMAIN_ID", up, START_TIMEOUT_S)
-        children = _node_processes(up.pid)
-        assert len(children) == 4, [p.cmdline() for p in children]  # recorder, diagnostics, speed, sim
-        deadline = time.monotonic() + 60.0
+        deadline = time.monotonic() + START_TIMEOUT_S
         while committed_counts(run_dir / "bag").get("/rig/probes", 0) == 0:
+            assert sup.poll() is None, log.read_text()[-3000:]
             assert time.monotonic() < deadline, "no probe blocks recorded"
             time.sleep(0.2)  # poll rate: the bag commits once a second
-        os.kill(up.pid, signal.SIGKILL)
-        up.wait(10.0)
+        children = _node_processes(sup.pid)
+        assert len(children) == n_nodes, [p.cmdline() for p in children]
+        os.kill(sup.pid, signal.SIGKILL)
+        sup.wait(10.0)
         alive = _wait_gone(children, EXIT_TIMEOUT_S)
         assert not alive, [p.cmdline()[2] for p in alive]
     finally:
-        stop(up)
+        stop(sup)
         for p in _wait_gone(children, 0.0):  # only after a failure: leave nothing behind
             p.kill()
     recorder_log = (run_dir / "logs" / "rig_recorder.log").read_text()
