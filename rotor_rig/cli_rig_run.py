@@ -290,13 +290,15 @@ def summarize_bag(bag_dir: Path) -> dict[str, Any]:
 
 
 def summary_lines(s: dict[str, Any]) -> list[str]:
+    from .speed_command import excerpt
+
     def num(v: Any, fmt: str) -> str:
         return "-" if v is None else format(v, fmt)
 
     msgs = ", ".join(f"{t} {n}" for t, n in s["messages"].items())
     contig = "yes" if s["probes_contiguous"] else f"no ({s['probe_gaps']} gaps)"
     return [
-        f"rig run of {s['profile']}",
+        f"rig run of {excerpt(s['profile'], 200)}",  # a 10 000-segment profile is in summary.json whole
         f"simulated {s['sim_duration_s']:.2f} s (profile {s['profile_duration_s']:g} s) in "
         f"{s['wall_s']:.2f} s "
         f"wall: RTF {num(s['achieved_rtf'], '.2f')} (target {s['target_rtf']:g}); "
