@@ -131,6 +131,10 @@ def _check_run_args(cfg: RigConfig, speed_rpm: float, duration_s: float, transie
     if fs_hz is not None and not (number(fs_hz) and lo <= fs_hz <= hi):
         raise ConfigError("fs_hz", fs_hz, f"a finite sample rate in [{lo:g}, {hi:g}] (Hz), the range of "
                                           "solver.probe_rate_hz")
+    fs = cfg.solver.probe_rate_hz if fs_hz is None else float(fs_hz)
+    if round(duration_s * fs) < 1:
+        # No sample would be recorded: the summary would report a zero orbit as if it were one.
+        raise ConfigError("duration_s", duration_s, f"at least one sample period, 1/fs_hz = {1 / fs:.3g} s")
     _check_work(cfg, speed, duration_s, transient_revs)
     return speed
 

@@ -266,6 +266,8 @@ def test_run_directories_never_collide(tmp_path: Path, monkeypatch: pytest.Monke
         ([*SIM, "--set", "solver.probe_rate_hz=1e9"], "solver.probe_rate_hz", "[100, 1e+06] (Hz)"),
         ([*SIM, "--fs-hz", "1e12"], "--fs-hz", "[100, 1e+06] (Hz)"),
         ([*SIM, "--fs-hz", "1e6", "--duration-s", "1e4"], "--duration-s", "TiB, more than the"),
+        ([*SIM, "--duration-s", "1e-9"], "--duration-s", "at least one sample period, 1/--fs-hz = 3.91e-05"),
+        ([*SIM, "--fs-hz", "100", "--duration-s", "0.004"], "--duration-s", "1/--fs-hz = 0.01 s"),
         ([*SIM, "--set", "gravity.g=1e300"], "gravity.g", "[0, 100] (m/s^2)"),
         ([*SIM, "--set", "shaft.density=1e308"], "shaft.density", "(0, 100000] (kg/m^3)"),
         ([*SIM, "--set", "disk1.mass=1e308"], "disk1.mass", "(0, 10000] (kg)"),
