@@ -51,6 +51,7 @@ DEFAULT_TRANSIENT_REVS = 200
 DEFAULT_DURATION_S = 2.0  # 173 revolutions at 5200 rpm: >= 64 for the spectrum, 100-200 Poincaré points
 DEFAULT_SPEED_RANGE_RPM = (1000.0, 8000.0)  # the paper's speed sweep (MODEL.md §12.1)
 UNBALANCE_GRID_RPM = 10.0  # as in MODEL.md §15.4
+MAX_CAMPBELL_POINTS = 2000
 
 # run_constant_speed names its arguments in errors; the CLI reports the flag the user typed.
 _SIMULATE_FLAGS = {"speed_rpm": "--speed-rpm", "duration_s": "--duration-s",
@@ -192,8 +193,9 @@ def _cmd_campbell(args: argparse.Namespace, cfg: RigConfig) -> int:
 
     lo, hi = _speed_range(cfg, args.speed_range_rpm)
     max_hz = _positive(args.max_hz, "--max-hz", "Hz")
-    if args.points < 2:
-        raise ConfigError("--points", args.points, "an integer >= 2")
+    if not 2 <= args.points <= MAX_CAMPBELL_POINTS:
+        # About 0.6 s per speed: 2000 points is 20 minutes, a million would be a week.
+        raise ConfigError("--points", args.points, f"an integer in 2..{MAX_CAMPBELL_POINTS}")
     if args.n_modes < 1:
         raise ConfigError("--n-modes", args.n_modes, "an integer >= 1")
     check_output_file(args.out, "--out")

@@ -299,6 +299,8 @@ def test_run_directories_never_collide(tmp_path: Path, monkeypatch: pytest.Monke
         ([*SIM, "--out", "/dev/null"], "--out", "a regular file path"),
         ([*SIM, "--figures", "/dev/null/figs"], "--figures", "(/dev/null is not a directory)"),
         (["campbell", "--out", "/dev/null/x.png"], "--out", "(/dev/null is not a directory)"),
+        (["campbell", "--out", "x.png", "--points", "1000000"], "--points", "an integer in 2..2000"),
+        (["campbell", "--out", "x.png", "--points", "1"], "--points", "an integer in 2..2000"),
         (["run-default", "--out", "/dev/null/rd"], "--out", "(/dev/null is not a directory)"),
         (["sweep", "speed", "--start", "3000", "--stop", "3100", "--step", "50", "--out", "/dev/null/s"],
          "--out", "(/dev/null is not a directory)"),
