@@ -3,10 +3,11 @@
 Every command reads the shipped preset, then ``--config FILE`` (a partial TOML file merged over it), then each
 ``--set section.key=value`` in order (:func:`rotor_rig.config.load_config`).
 
-Exit codes: 0 success; 2 bad input (a configuration key or a flag out of range, a wrong type, an unknown key),
-with one line on stderr naming the key and what is valid; 3 the simulation diverged (one line: time and
-reason); 1 any other rotor_rig error or an unwritable output; 130 interrupted (Ctrl-C). No traceback is
-printed for any of these.
+Exit codes: 0 success; 2 bad input (a configuration key or a flag out of range, a wrong type, an unknown key,
+an output path that cannot be written, a run too long or too large for memory), with one line on stderr
+naming the key and what is valid, found before any work starts; 3 the simulation diverged or its step size
+collapsed (one line: time and reason); 1 any other rotor_rig error or an output that fails while written;
+130 interrupted (Ctrl-C). No traceback is printed for any of these.
 
 Examples
 --------
