@@ -1,4 +1,15 @@
-"""RecorderNode: stores the rig topics, as raw CDR, in a rosbag2 bag directory through `BagWriter`."""
+"""RecorderNode: stores the rig topics, as raw CDR, in a rosbag2 bag directory through `BagWriter`.
+
+Log time: a message whose type opens with a stamp (``std_msgs/Header`` or ``Clock.clock``: every rig topic
+but /rig/speed_command) is logged at that stamp, the simulation time it stands for, read from the first 12
+bytes of the CDR (`rotor_rig.bag.rig.head_stamp_ns`); the others at their receive time on the sim clock.
+So the bag does not depend on how far behind a loaded recorder runs.
+
+The machine: the parameters ``config_file``, ``overrides`` (as the simulator's) and the probe setup
+(``probes``, ``probe_noise_m``, ``probe_runout_m``, ``probe_runout_phase_deg``, ``gap_voltage``,
+``noise_seed``, as the simulator's) are loaded and validated here and written into the bag
+(`rotor_rig.bag.rig.machine_record`), so ``diagnose``, ``score`` and ``view`` know the rig it recorded.
+"""
 
 from __future__ import annotations
 
@@ -10,7 +21,9 @@ from rclpy.qos import QoSProfile
 
 from nodes import topics
 from nodes.spin import run_node
-from rotor_rig.bag import BagWriter
+from rotor_rig.bag import BagWriter, message_definition
+from rotor_rig.bag.rig import CONFIG_RECORD, has_head_stamp, head_stamp_ns, machine_record
+from rotor_rig.config import load_config
 
 SUBSCRIBER_DEPTH = 1000
 
@@ -29,18 +42,45 @@ class RecorderNode(Node):
         if unknown:
             raise ValueError(f"topics {unknown}: not rig topics; known are {sorted(known)}")
         selected = [known[n] for n in names] if names else list(topics.RECORDED)
-        self.writer = BagWriter(bag_dir)
+        machine = self._machine()
+        self.writer = BagWriter(bag_dir, metadata={CONFIG_RECORD: machine},
+                                custom_data={f"{CONFIG_RECORD}.{k}": v for k, v in machine.items()})
         self.count = 0
         for t in selected:
             channel = self.writer.add_topic(t.name, t.type_name, t.bag_qos())
+            stamped = has_head_stamp(message_definition(t.type_name).text)
             # A deeper queue than offered (e.g. /clock keeps 1) so a busy recorder drops nothing.
             qos = QoSProfile(depth=max(t.qos.depth, SUBSCRIBER_DEPTH), durability=t.qos.durability)
-            self.create_subscription(t.msgtype, t.name, self._writer_for(channel), qos, raw=True)
+            self.create_subscription(t.msgtype, t.name, self._writer_for(channel, stamped), qos, raw=True)
         self.get_logger().info(f"recording {len(selected)} topics into {bag_dir}")
 
-    def _writer_for(self, channel: int):
+    def _machine(self) -> dict[str, str]:
+        """The effective configuration and probe setup, as the simulator builds them from the same
+        parameters (a bad value stops the node with the parameter named)."""
+        config_file = self.declare_parameter("config_file", "").value or None
+        overrides = list(self.declare_parameter("overrides", Parameter.Type.STRING_ARRAY).value or [])
+        cfg = load_config(config_file, overrides)
+        # The probe specs as given (the simulator checks them); empty: the configuration's default probes.
+        # Not parsed here: rotor_rig.probes imports the solver (numba, scipy), a second of start-up and
+        # 100 MB a recorder has no use for.
+        specs = list(self.declare_parameter("probes", Parameter.Type.STRING_ARRAY).value or [])
+        doubles = Parameter.Type.DOUBLE_ARRAY
+        setup = {
+            "probes": specs,
+            "noise_m": float(self.declare_parameter("probe_noise_m", 0.0).value),
+            "runout_m": list(self.declare_parameter("probe_runout_m", doubles).value or []),
+            "runout_phase_deg": list(self.declare_parameter("probe_runout_phase_deg", doubles).value or []),
+            "gap_voltage": bool(self.declare_parameter("gap_voltage", False).value),
+            "seed": int(self.declare_parameter("noise_seed", 0).value),
+        }
+        return machine_record(cfg, config_file=config_file, overrides=overrides, probe_setup=setup)
+
+    def _writer_for(self, channel: int, stamped: bool):
         def write(data: bytes) -> None:
-            self.writer.write(channel, self.get_clock().now().nanoseconds, data)
+            t_ns = head_stamp_ns(data) if stamped else None
+            if t_ns is None:  # no stamp in the type (a command), or none valid: the receive time
+                t_ns = self.get_clock().now().nanoseconds
+            self.writer.write(channel, t_ns, data)
             self.count += 1
         return write
 

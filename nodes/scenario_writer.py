@@ -5,8 +5,10 @@ keyphasor instants, ground truth from ``sim.contact`` and the eccentricity ratio
 `nodes.convert` (so their bytes equal the rig's), serialised with rclpy and written with
 `rotor_rig.bag.BagWriter` into ``OUT/<name>/bag/`` on the rig's topics with their QoS (`nodes.topics`):
 /clock, /rig/probes, /rig/keyphasor, /rig/speed, /rig/ground_truth and one /rig/speed_trajectory at t = 0 (the
-profile's knots). The log time of each message is the simulation time at which the node publishes it (the
-chunk's end). ``OUT/<name>/scenario.json`` holds the definition and the measured truth.
+profile's knots). The log time of each message is its stamp, the simulation time it stands for, as the
+recorder logs the live rig (`rotor_rig.bag.rig.head_stamp_ns`), and the bag carries the scenario's machine
+(configuration and probe setup, `rotor_rig.bag.rig.machine_record`) as a recorded one does.
+``OUT/<name>/scenario.json`` holds the definition and the measured truth.
 
 Run: ``python -m nodes.scenario_writer OUT [NAME ...]`` (or ``rotor-rig scenarios``).
 """
@@ -24,6 +26,7 @@ from rclpy.serialization import serialize_message
 
 from nodes import convert, topics
 from rotor_rig.bag import BagWriter
+from rotor_rig.bag.rig import CONFIG_RECORD, head_stamp_ns, machine_record
 from rotor_rig.scenarios import SCENARIOS, Scenario, TruthRecorder, by_name, run_scenario
 from rotor_rig.speed import RPM
 from rotor_rig.speed_command import CommanderStatus
@@ -44,11 +47,15 @@ def write_scenario(sc: Scenario, out_dir: str | Path) -> dict[str, Any]:
     counts = dict.fromkeys((t.name for t in WRITTEN), 0)
     prof = sc.speed_profile()
     mode = "hold" if len(prof.knots_t) <= 2 and np.ptp(prof.knots_omega) == 0 else "profile"
-    with BagWriter(out / "bag") as bag:
+    machine = scenario_machine(sc, cfg)
+    with BagWriter(out / "bag", metadata={CONFIG_RECORD: machine},
+                   custom_data={f"{CONFIG_RECORD}.{k}": v for k, v in machine.items()}) as bag:
         ch = {t.name: bag.add_topic(t.name, t.type_name, t.bag_qos()) for t in WRITTEN}
 
         def put(topic: topics.Topic, t_s: float, msg: Any) -> None:
-            bag.write(ch[topic.name], convert.s_to_ns(t_s), serialize_message(msg))
+            del t_s  # when the node publishes it; the log time is the message's own stamp, as recorded live
+            data = serialize_message(msg)
+            bag.write(ch[topic.name], head_stamp_ns(data), data)
             counts[topic.name] += 1
 
         traj = convert.speed_trajectory_msg(0.0, 1, 0, "profile", mode, prof.duration_s,
@@ -75,6 +82,16 @@ def write_scenario(sc: Scenario, out_dir: str | Path) -> dict[str, Any]:
            "rtf": prof.duration_s / wall if wall > 0 else None}
     (out / "scenario.json").write_text(json.dumps(doc, indent=2, default=float))
     return doc
+
+
+def scenario_machine(sc: Scenario, cfg: Any) -> dict[str, str]:
+    """The machine record of a scenario: its overrides as ``--set`` strings, its probe setup."""
+    setup = sc.probe_setup(cfg)
+    overrides = [f"{k}={json.dumps(v)}" for k, v in sc.overrides]
+    return machine_record(cfg, overrides=overrides, probe_setup={
+        "probes": [f"{p.name}:{p.node}:{p.angle_deg:g}" for p in setup.probes], "noise_m": setup.noise_m,
+        "runout_m": list(sc.runout_m), "runout_phase_deg": list(sc.runout_phase_deg),
+        "gap_voltage": setup.gap_voltage, "seed": setup.seed})
 
 
 def write_suite(out_root: str | Path, names: list[str] | None = None, *, include_long: bool = True,

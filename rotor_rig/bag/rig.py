@@ -93,9 +93,10 @@ def machine_record(cfg: RigConfig, *, config_file: str | os.PathLike[str] | None
     overrides : sequence of str
         The ``--set`` strings, in order.
     probe_setup : mapping, optional
-        The probes and what they add (``probes`` as ``NAME:NODE:ANGLE_DEG`` strings, ``noise_m``,
-        ``runout_m``, ``runout_phase_deg``, ``gap_voltage``, ``seed``); the default probes of ``cfg`` when
-        omitted. Must be JSON-serialisable.
+        The probes and what they add (``probes`` as ``NAME:NODE:ANGLE_DEG`` strings, empty for the default
+        probes of the configuration, `rotor_rig.probes.default_probes`; ``noise_m``, ``runout_m``,
+        ``runout_phase_deg``, ``gap_voltage``, ``seed``); the default setup when omitted. Must be
+        JSON-serialisable.
 
     Returns
     -------
@@ -105,12 +106,10 @@ def machine_record(cfg: RigConfig, *, config_file: str | os.PathLike[str] | None
     """
     from rotor_rig import __version__
     from rotor_rig.config import DEFAULT_PRESET, config_to_toml
-    from rotor_rig.probes import default_probes
 
     if probe_setup is None:
-        probe_setup = {"probes": [f"{p.name}:{p.node}:{p.angle_deg:g}" for p in default_probes(cfg)],
-                       "noise_m": 0.0, "runout_m": [], "runout_phase_deg": [], "gap_voltage": False,
-                       "seed": 0}
+        probe_setup = {"probes": [], "noise_m": 0.0, "runout_m": [], "runout_phase_deg": [],
+                       "gap_voltage": False, "seed": 0}
     try:
         setup_json = json.dumps(dict(probe_setup), sort_keys=True, allow_nan=False)
     except (TypeError, ValueError) as e:
