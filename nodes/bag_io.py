@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from rotor_rig.bag.reader import BagStream, bag_files, resolve_bag
 from rotor_rig.diagnostics import Event, Features, Monitor, MonitorConfig
 from rotor_rig.errors import RotorRigError
 from rotor_rig.probes import ProbeBlock
@@ -88,64 +89,63 @@ class RigRecording:
 
 
 def rig_bag_files(bag_dir: str | Path) -> list[Path]:
-    """The MCAP files of a recorder's bag directory, sorted (RotorRigError when there is none)."""
-    bag_dir = Path(bag_dir)
-    if not bag_dir.is_dir():
-        raise RotorRigError(f"no bag directory {bag_dir}")
-    files = sorted(bag_dir.glob("*.mcap"))
-    if not files:
-        raise RotorRigError(f"no MCAP file in {bag_dir}")
-    return files
+    """The MCAP files of a recording: a run directory, a bag directory or an ``.mcap`` file
+    (`rotor_rig.bag.reader.bag_files`; a BagError, a RotorRigError, when there is none)."""
+    return bag_files(bag_dir)
 
 
 def read_rig_bag(bag_dir: str | Path) -> RigRecording:
-    """Read a rig bag directory (the recorder's ``*.mcap``) into a `RigRecording`.
+    """Read a recording (a run directory, a bag directory or an ``.mcap`` file) into a `RigRecording`.
 
     Raises
     ------
     RotorRigError
-        No such directory, no MCAP file in it, or a file that does not read as MCAP (one line, with the
-        file).
+        Nothing there, no MCAP file, a file cut short or damaged (one line: the file and where), or a bag
+        holding none of the rig's data topics (a foreign bag: "no rig messages in ...").
     """
-    from mcap.reader import make_reader
     from rclpy.serialization import deserialize_message
 
     from nodes import convert, topics
 
-    bag_dir = Path(bag_dir)
-    files = rig_bag_files(bag_dir)
+    bag_dir = resolve_bag(bag_dir)
     rec = RigRecording(bag_dir)
     kp: list[float] = []
     speed: list[tuple[float, float]] = []
     truth: list[tuple[float, bool, float, float]] = []
+    read = (topics.PROBES, topics.KEYPHASOR, topics.SPEED, topics.GROUND_TRUTH, topics.EVENTS)
     decoders: dict[str, Callable[[bytes], Any]] = {
-        t.name: (lambda data, t=t: deserialize_message(data, t.msgtype))
-        for t in (topics.PROBES, topics.KEYPHASOR, topics.SPEED, topics.GROUND_TRUTH, topics.EVENTS)}
-    for path in files:
+        t.name: (lambda data, t=t: deserialize_message(data, t.msgtype)) for t in read}
+    type_names = {t.name: t.type_name for t in read}
+    stream = BagStream(bag_dir)
+    for message in stream:
+        topic = message.topic.name
+        rec.topic_counts[topic] = rec.topic_counts.get(topic, 0) + 1
+        decode = decoders.get(topic)
+        if decode is None or message.topic.type_name != type_names[topic]:
+            continue  # not ours, or a foreign type on one of our topic names
         try:
-            with path.open("rb") as f:
-                for _schema, channel, message in make_reader(f).iter_messages(log_time_order=True):
-                    topic = channel.topic
-                    rec.topic_counts[topic] = rec.topic_counts.get(topic, 0) + 1
-                    decode = decoders.get(topic)
-                    if decode is None:
-                        continue
-                    msg = decode(message.data)
-                    if topic == topics.PROBES.name:
-                        rec.blocks.append(convert.probe_block_from_msg(msg))
-                    elif topic == topics.KEYPHASOR.name:
-                        kp.append(convert.keyphasor_from_msg(msg))
-                    elif topic == topics.SPEED.name:
-                        speed.append((convert.stamp_s(msg.header.stamp), float(msg.speed_rpm)))
-                    elif topic == topics.GROUND_TRUTH.name:
-                        truth.append((convert.stamp_s(msg.header.stamp), any(r.in_contact for r in msg.rub),
-                                      max((r.normal_force_n for r in msg.rub), default=0.0),
-                                      max((r.penetration_m for r in msg.rub), default=0.0)))
-                    else:
-                        rec.event_messages.append((convert.event_from_msg(msg), bool(msg.active)))
-        except Exception as e:  # a truncated or corrupt file: McapError, struct.error, EOFError, ...
+            msg = decode(message.data)
+        except Exception as e:  # noqa: BLE001 - bytes that do not decode as the type (CRC-clean, yet wrong)
             why = " ".join(str(e).split()) or type(e).__name__
-            raise RotorRigError(f"cannot read {path}: {why}") from None
+            raise RotorRigError(f"cannot decode a {topic} message of {bag_dir} at log time "
+                                f"{message.log_time_ns} ns: {why}") from None
+        if topic == topics.PROBES.name:
+            rec.blocks.append(convert.probe_block_from_msg(msg))
+        elif topic == topics.KEYPHASOR.name:
+            kp.append(convert.keyphasor_from_msg(msg))
+        elif topic == topics.SPEED.name:
+            speed.append((convert.stamp_s(msg.header.stamp), float(msg.speed_rpm)))
+        elif topic == topics.GROUND_TRUTH.name:
+            truth.append((convert.stamp_s(msg.header.stamp), any(r.in_contact for r in msg.rub),
+                          max((r.normal_force_n for r in msg.rub), default=0.0),
+                          max((r.penetration_m for r in msg.rub), default=0.0)))
+        else:
+            rec.event_messages.append((convert.event_from_msg(msg), bool(msg.active)))
+    if stream.error:
+        raise RotorRigError(stream.error)
+    if not rec.blocks and not kp and not speed:
+        raise RotorRigError(f"no rig messages in {bag_dir} (none on {topics.PROBES.name}, "
+                            f"{topics.KEYPHASOR.name} or {topics.SPEED.name})")
     rec.blocks.sort(key=lambda b: b.first_sample_index)
     rec.keyphasor_s = np.array(sorted(kp))
     speed.sort()

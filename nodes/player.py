@@ -119,9 +119,9 @@ def play(bag: str, *, rate: float = 1.0, loop: bool = False, start_offset_s: flo
             if (wanted is None or topic.name in wanted) and not (clock and topic.name == CLOCK_TOPIC):
                 node.publisher_for(topic, result, warn)
         _await_subscribers(node, wait_for_subscribers_s)
-        first_ns = _first_log_time(bag, topics)
+        first_ns, error = _first_log_time(bag, topics)
         if first_ns is None:
-            result.error = "no messages to play"
+            result.error = error or "no messages to play"
             return result
         start_ns = first_ns + int(round(start_offset_s * 1e9))
         while True:
@@ -171,11 +171,12 @@ def _await_acks(node: PlayerNode, timeout_s: float) -> None:
         pub.wait_for_all_acked(Duration(nanoseconds=int(left * 1e9)))
 
 
-def _first_log_time(bag: str, topics: Sequence[str] | None) -> int | None:
-    # The reorder window makes the first message yielded the earliest one.
-    for m in BagStream(bag, topics=topics):
-        return m.log_time_ns
-    return None
+def _first_log_time(bag: str, topics: Sequence[str] | None) -> tuple[int | None, str | None]:
+    """The earliest log time, or None and why (a bag damaged before its first message says where)."""
+    stream = BagStream(bag, topics=topics)
+    for m in stream:  # the reorder window makes the first message yielded the earliest one
+        return m.log_time_ns, None
+    return None, stream.error
 
 
 def _await_subscribers(node: PlayerNode, timeout_s: float) -> None:

@@ -1,9 +1,10 @@
 """Rig messages to `rotor_rig.view.RigViewLogger` inputs: a streaming pass over a rig bag, and the live
 message handlers the viewer node shares with it.
 
-`stream_rig_bag` reads a recorder's bag directory message by message (``mcap`` reader in log-time order,
-rclpy's CDR deserializer), never holding more than one message: a 10-minute recording (about 1 GB of probe
-blocks) converts in constant memory, where `nodes.bag_io.read_rig_bag` keeps every block.
+`stream_rig_bag` reads a recording (run directory, bag directory or ``.mcap``) message by message
+(`rotor_rig.bag.reader.BagStream` in log-time order, CRCs checked, rclpy's CDR deserializer), holding no more
+than its reordering window: a 10-minute recording (about 1 GB of probe blocks) converts in constant memory,
+where `nodes.bag_io.read_rig_bag` keeps every block.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from typing import Any
 
 from nodes import convert, topics
 from nodes.bag_io import rig_bag_files
+from rotor_rig.bag.reader import BagStream, resolve_bag
 from rotor_rig.errors import RotorRigError
 from rotor_rig.view import RigViewLogger
 
@@ -63,20 +65,23 @@ def stream_rig_bag(bag_dir: str | Path, wanted=FED_TOPICS) -> Iterator[tuple[str
     Raises
     ------
     RotorRigError
-        No such directory, no MCAP file, or a file that does not read as MCAP (one line, with the file).
+        No such recording, no MCAP file, or a file cut short or damaged (one line: the file and where),
+        after the messages before the damage.
     """
-    from mcap.reader import make_reader
     from rclpy.serialization import deserialize_message
 
-    types = {t.name: t.msgtype for t in wanted}
-    for path in rig_bag_files(bag_dir):
+    types = {t.name: t for t in wanted}
+    stream = BagStream(resolve_bag(bag_dir), topics=list(types))
+    for m in stream:
+        t = types[m.topic.name]
+        if m.topic.type_name != t.type_name:
+            continue  # a foreign type on one of the rig's topic names
         try:
-            with path.open("rb") as f:
-                for _schema, channel, message in make_reader(f).iter_messages(topics=list(types),
-                                                                              log_time_order=True):
-                    yield channel.topic, deserialize_message(message.data, types[channel.topic])
-        except RotorRigError:
-            raise
-        except Exception as e:  # a truncated or corrupt file: McapError, struct.error, EOFError, ...
+            msg = deserialize_message(m.data, t.msgtype)
+        except Exception as e:  # noqa: BLE001 - bytes that do not decode as the type
             why = " ".join(str(e).split()) or type(e).__name__
-            raise RotorRigError(f"cannot read {path}: {why}") from None
+            raise RotorRigError(f"cannot decode a {t.name} message at log time {m.log_time_ns} ns: "
+                                f"{why}") from None
+        yield t.name, msg
+    if stream.error:
+        raise RotorRigError(stream.error)

@@ -433,6 +433,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     cli_view.add_parser(sub, common)
 
+    from . import cli_info
+
+    cli_info.add_parser(sub, common)
+
     p = sub.add_parser("bench", parents=[common],
                        help="solver real-time-factor benchmark (bench/solver_rtf.py)")
     p.add_argument("--json", action="store_true", help="print JSON")

@@ -3,11 +3,17 @@
 It reads the bag's /rig/probes, /rig/keyphasor and /rig/speed (never /rig/ground_truth) and runs
 `rotor_rig.diagnostics.Monitor` over them in the order the live diagnostics node receives them
 (`nodes.bag_io.diagnose_recording`), so it finds the events the live node published. The configuration
-(``--config`` / ``--set``) sets the monitor's levels and stator gap, as for the node.
+sets the monitor's levels and stator gap, as for the node: the one recorded in the bag
+(`rotor_rig.bag.rig.bag_config`), with ``--config`` / ``--set`` on top; a bag without one (old or foreign)
+uses the preset, after one warning line.
 
-``--json`` prints ``{"events": [{"condition", "onset_s", "clear_s", "order", "probe"}, ...],
-"summary": {...}}`` (``clear_s`` null while active, ``order`` null where no line is involved); without it, a
-table. A missing or unreadable bag exits 1 with one line.
+BAG is a run directory (holding ``bag/``), a bag directory or an ``.mcap`` file.
+
+``--json`` prints ``{"events": [{"condition", "onset_s", "clear_s", "order", "probe", "revolution",
+"value", "detail"}, ...], "summary": {...}}``, the fields of ``ConditionEvent`` (``clear_s`` null while
+active, ``order`` and ``value`` null where there is none: ``value`` is the key figure, e.g. the critical
+speed of a resonance in rpm); without it, a table. A missing, unreadable or foreign bag (no rig messages)
+exits 1 with one line.
 """
 
 from __future__ import annotations
@@ -15,6 +21,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -25,7 +32,8 @@ def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser)
     """Register the ``diagnose`` sub-command."""
     p = sub.add_parser("diagnose", parents=[common],
                        help="condition monitoring (rub, subharmonics, oil whirl, ...) of a recorded bag")
-    p.add_argument("bag", type=Path, metavar="BAG", help="the rig bag directory (recordings/<run>/bag)")
+    p.add_argument("bag", type=Path, metavar="BAG",
+                   help="the recording: a run directory (holding bag/), a bag directory or an .mcap file")
     p.add_argument("--json", action="store_true", help='print {"events": [...], "summary": {...}}')
     p.set_defaults(func=run)
 
@@ -55,9 +63,14 @@ def report(rec: Any, monitor: Any, revolutions: int) -> dict[str, Any]:
         "keyphasor_pulses": len(rec.keyphasor_s),
         "recorded_events": len(rec.events),  # what a live diagnostics node published into the bag
     }
-    return {"events": [{"condition": e.condition, "onset_s": e.onset_s, "clear_s": _num(e.clear_s),
-                        "order": _num(e.order), "probe": e.probe} for e in events],
-            "summary": summary}
+    return {"events": [event_json(e) for e in events], "summary": summary}
+
+
+def event_json(e: Any) -> dict[str, Any]:
+    """One `Event` as JSON: every field of ``ConditionEvent`` but ``active`` (NaN and None as null)."""
+    return {"condition": e.condition, "onset_s": e.onset_s, "clear_s": _num(e.clear_s),
+            "order": _num(e.order), "probe": e.probe, "revolution": int(e.revolution),
+            "value": _num(e.value), "detail": e.detail}
 
 
 def table_lines(rep: dict[str, Any], monitor: Any) -> list[str]:
@@ -88,7 +101,11 @@ def run(args: argparse.Namespace, cfg: RigConfig) -> int:
     """Read the bag, diagnose it, print the report."""
     from nodes.bag_io import diagnose_recording, read_rig_bag
 
+    from .bag.rig import bag_config
+
     rec = read_rig_bag(args.bag)
+    cfg = bag_config(rec.bag_dir, args.config, args.overrides,
+                     warn=lambda text: print(f"rotor-rig diagnose: warning: {text}", file=sys.stderr))
     revolutions = 0
 
     def count(features: list) -> None:

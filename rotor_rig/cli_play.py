@@ -20,7 +20,8 @@ EXIT_OK, EXIT_ERROR, EXIT_INTERRUPTED = 0, 1, 130
 def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
     p = sub.add_parser("play", parents=[common],
                        help="play a rosbag2 MCAP bag back to its topics (any rosbag2-compatible bag)")
-    p.add_argument("bag", type=Path, help="bag directory (metadata.yaml + .mcap) or an .mcap file")
+    p.add_argument("bag", type=Path,
+                   help="the recording: a run directory (holding bag/), a bag directory or an .mcap file")
     p.add_argument("--rate", type=float, default=1.0, metavar="R", help="playback speed (default 1)")
     p.add_argument("--loop", action="store_true", help="start over at the end, until Ctrl-C")
     p.add_argument("--start-offset", type=float, default=0.0, metavar="S",
@@ -43,7 +44,14 @@ def cmd_play(args: argparse.Namespace, cfg: RigConfig) -> int:
     if not (math.isfinite(args.wait) and 0 <= args.wait <= 600):
         raise ConfigError("--wait", args.wait, "a time in [0, 600] s")
     if not args.bag.exists():
-        raise ConfigError("BAG", str(args.bag), "an existing bag directory or .mcap file")
+        raise ConfigError("BAG", str(args.bag), "an existing run directory, bag directory or .mcap file")
+    from .bag.reader import bag_time_range, resolve_bag
+
+    bag = resolve_bag(args.bag)
+    span = bag_time_range(bag)
+    if span is not None and args.start_offset > (span[1] - span[0]) * 1e-9:
+        raise ConfigError("--start-offset", args.start_offset,
+                          f"a time in [0, {(span[1] - span[0]) * 1e-9:.9g}] s (the bag's duration)")
     if args.domain_id is not None:
         if not 0 <= args.domain_id <= 232:
             raise ConfigError("--domain-id", args.domain_id, "a ROS domain id in [0, 232]")
@@ -59,7 +67,7 @@ def cmd_play(args: argparse.Namespace, cfg: RigConfig) -> int:
 
     rclpy.init(args=[])
     try:
-        result = play(str(args.bag), rate=args.rate, loop=args.loop, start_offset_s=args.start_offset,
+        result = play(str(bag), rate=args.rate, loop=args.loop, start_offset_s=args.start_offset,
                       topics=args.topics, clock=args.clock, warn=warn, wait_for_subscribers_s=args.wait)
     except KeyboardInterrupt:
         print("rotor-rig play: interrupted", file=sys.stderr)

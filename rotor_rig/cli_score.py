@@ -1,6 +1,12 @@
 """``rotor-rig scenarios`` (write the diagnostics scenario suite as rig bags) and ``rotor-rig score`` (run the
 condition monitor offline on bags and score its events against the ground truth, `rotor_rig.scoring`).
 
+``score`` takes a scenario directory (``scenario.json`` + ``bag/``), a run or bag directory, an ``.mcap``
+file, or a folder of scenario directories. The configuration of each run is the one recorded in its bag
+(`rotor_rig.bag.rig.bag_config`), else the overrides of its ``scenario.json`` (bags written before the bag
+carried its machine), else the preset with a warning; ``--config`` / ``--set`` apply on top. A
+``scenario.json`` that does not parse, or a bag without rig messages, is one line naming the file (exit 2).
+
 ROS (rclpy, ``nodes``) is imported inside the command functions only.
 """
 
@@ -14,7 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from .config import RigConfig, load_config
-from .errors import ConfigError
+from .errors import ConfigError, RotorRigError
 from .scoring import SCORED, ConditionScore, score_run, summarise
 
 __all__ = ["add_parser", "score_dir", "score_one"]
@@ -43,6 +49,7 @@ def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser)
 
 
 def cmd_scenarios(args: argparse.Namespace, cfg: RigConfig) -> int:
+    from .output_paths import check_output_dir
     from .scenarios import SCENARIOS, by_name
 
     if args.list:
@@ -54,6 +61,7 @@ def cmd_scenarios(args: argparse.Namespace, cfg: RigConfig) -> int:
             by_name(n)
         except KeyError as e:
             raise ConfigError("--only", n, str(e.args[0])) from None
+    check_output_dir(args.out, "--out")
     from nodes.scenario_writer import write_suite
 
     w0 = time.perf_counter()
@@ -63,7 +71,14 @@ def cmd_scenarios(args: argparse.Namespace, cfg: RigConfig) -> int:
 
 
 def _find_runs(path: Path) -> list[tuple[Path, Path | None]]:
-    """(bag dir, scenario.json or None) for a scenario dir, a bag dir or a folder of scenario dirs."""
+    """(bag, scenario.json or None) for a scenario dir, a run or bag dir, an .mcap file or a folder of
+    scenario dirs."""
+    if path.is_file():
+        sj = path.parent.parent / "scenario.json"
+        return [(path, sj if sj.exists() else None)]
+    if any(path.glob("*.mcap")):
+        sj = path.parent / "scenario.json"
+        return [(path, sj if sj.exists() else None)]
     if (path / "metadata.yaml").exists():
         sj = path.parent / "scenario.json"
         return [(path, sj if sj.exists() else None)]
@@ -79,22 +94,56 @@ def _find_runs(path: Path) -> list[tuple[Path, Path | None]]:
     return runs
 
 
-def score_one(bag: Path, scenario_json: Path | None) -> dict[str, Any]:
-    """Diagnose one bag offline and score it; the per-condition scores and what was diagnosed."""
+def _scenario_doc(path: Path) -> dict[str, Any]:
+    """scenario.json, checked for what scoring reads (ConfigError naming the file otherwise)."""
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+        sc = doc["scenario"]
+        _ = (doc["truth"], sc["name"], float(sc["score_from_s"]), dict(sc.get("overrides") or {}))
+        return doc
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError, KeyError, TypeError, ValueError) as e:
+        why = " ".join(str(e).split()) or type(e).__name__
+        if isinstance(e, KeyError):
+            why = f"no {e.args[0]!r}"
+        raise ConfigError("path", str(path), f"a scenario.json as 'rotor-rig scenarios' writes it ({why})"
+                          ) from None
+
+
+def score_one(bag: Path, scenario_json: Path | None, *, config_file: Path | None = None,
+              overrides: tuple[str, ...] | list[str] = (), warn: Any = None) -> dict[str, Any]:
+    """Diagnose one bag offline and score it; the per-condition scores and what was diagnosed.
+
+    The configuration: the bag's recorded one, else ``scenario.json``'s overrides, else the preset (after a
+    ``warn`` line); ``config_file`` and ``overrides`` on top.
+    """
     from nodes.bag_io import diagnose_recording, read_rig_bag
 
-    doc = json.loads(scenario_json.read_text()) if scenario_json is not None else None
+    from .bag.rig import bag_config, read_machine
+
+    doc = _scenario_doc(scenario_json) if scenario_json is not None else None
+    try:
+        rec = read_rig_bag(bag)
+    except RotorRigError as e:
+        if "no rig messages" in str(e):
+            raise ConfigError("path", str(bag), f"a rig bag, not one with no rig messages ({e})") from None
+        raise
+    if read_machine(rec.bag_dir) is None and doc is not None:
+        # A scenario bag written before bags carried their machine: its scenario.json has the overrides.
+        cfg = load_config(config_file)
+        sc_overrides = doc["scenario"].get("overrides") or {}
+        cfg = load_config_over(cfg.with_overrides(sc_overrides) if sc_overrides else cfg, overrides)
+    else:
+        cfg = bag_config(rec.bag_dir, config_file, overrides, warn=warn)
     if doc is not None:
-        overrides = doc["scenario"].get("overrides") or {}
-        cfg = load_config().with_overrides(overrides) if overrides else load_config()
         truth = doc["truth"]
         name, t_from = doc["scenario"]["name"], float(doc["scenario"]["score_from_s"])
     else:
-        cfg, truth, name, t_from = load_config(), {}, bag.name, 0.0
+        truth, name, t_from = {}, bag.name, 0.0
     w0 = time.perf_counter()
-    rec = read_rig_bag(bag)
     mon = diagnose_recording(rec, cfg)
     events = list(mon.events)
+    if not len(rec.truth_t_s) and not len(rec.speed_t_s):
+        raise ConfigError("path", str(bag), "a rig bag with /rig/ground_truth or /rig/speed messages")
     t_end = float(rec.truth_t_s[-1]) if len(rec.truth_t_s) else float(rec.speed_t_s[-1])
     scores = score_run(events=events, truth_t_s=rec.truth_t_s, truth_in_contact=rec.truth_in_contact,
                        speed_t_s=rec.speed_t_s, speed_rpm=rec.speed_rpm,
@@ -108,6 +157,15 @@ def score_one(bag: Path, scenario_json: Path | None) -> dict[str, Any]:
             "events": [{"condition": e.condition, "probe": e.probe, "onset_s": e.onset_s,
                         "clear_s": e.clear_s, "order": e.order, "detail": e.detail}
                        for e in events if e.condition in SCORED]}
+
+
+def load_config_over(cfg: RigConfig, overrides: tuple[str, ...] | list[str]) -> RigConfig:
+    """``cfg`` with ``--set`` strings applied in order."""
+    from .config import parse_override
+
+    for text in overrides:
+        cfg = cfg.with_overrides(dict([parse_override(text)]))
+    return cfg
 
 
 def _raise_delays(mc: Any) -> dict[str, float]:
@@ -138,12 +196,13 @@ def _requirements(total: dict[str, ConditionScore], runs: list[dict[str, Any]]) 
     return out
 
 
-def score_dir(path: Path, log: Any = None) -> dict[str, Any]:
+def score_dir(path: Path, log: Any = None, *, config_file: Path | None = None,
+              overrides: tuple[str, ...] | list[str] = (), warn: Any = None) -> dict[str, Any]:
     """Score every run under ``path``: per run, per condition, the suite totals and the requirements."""
     w0 = time.perf_counter()
     runs = []
     for bag, sj in _find_runs(path):
-        r = score_one(bag, sj)
+        r = score_one(bag, sj, config_file=config_file, overrides=overrides, warn=warn)
         runs.append(r)
         if log is not None:
             log(f"scored {r['scenario']} ({r['duration_s']:.0f} s of data in {r['wall_s']:.1f} s)")
@@ -202,7 +261,10 @@ def _jsonable(res: dict[str, Any]) -> dict[str, Any]:
 
 def cmd_score(args: argparse.Namespace, cfg: RigConfig) -> int:
     log = None if args.json else (lambda s: print(s, file=sys.stderr, flush=True))
-    res = score_dir(args.path, log=log)
+    if not args.path.exists():
+        raise ConfigError("path", str(args.path), "an existing bag, run or scenario directory, or .mcap file")
+    res = score_dir(args.path, log=log, config_file=args.config, overrides=args.overrides,
+                    warn=lambda text: print(f"rotor-rig score: warning: {text}", file=sys.stderr))
     if args.json:
         print(json.dumps(_jsonable(res), indent=2, default=float))
     else:

@@ -1,12 +1,14 @@
 """``rotor-rig view BAG [--rrd FILE | --web] [--port N]``: a recorded run in Rerun.
 
-The bag (a recorder's bag directory, or a run directory holding ``bag/``) is read message by message
-(`nodes.view_bridge.stream_rig_bag`) into `rotor_rig.view.RigViewLogger`, the same logger the live viewer
-node feeds, and written as an ``.rrd`` with the rig's blueprint (`rotor_rig.view.make_blueprint`): by
+The recording (a run directory holding ``bag/``, a bag directory or an ``.mcap`` file) is read message by
+message (`nodes.view_bridge.stream_rig_bag`) into `rotor_rig.view.RigViewLogger`, the same logger the live
+viewer node feeds, and written as an ``.rrd`` with the rig's blueprint (`rotor_rig.view.make_blueprint`): by
 default ``view.rrd`` next to the bag directory. ``--web`` then serves it in Rerun's web viewer, bound to
 127.0.0.1 (the ``rerun`` binary of the rerun-sdk wheel), prints the URL and runs until Ctrl-C.
 ``--diagnose`` runs the condition monitor over the recording and logs its events too (for a bag recorded
-without the diagnostics node).
+without the diagnostics node). The design data (stator gap, bearing clearance) come from the configuration
+recorded in the bag (`rotor_rig.bag.rig.bag_config`), with ``--config`` / ``--set`` on top; a bag without one
+uses the preset, after a warning.
 
 rclpy and ``nodes`` are imported inside the command only: ``rotor_rig`` stays the ROS-free library.
 """
@@ -36,7 +38,8 @@ LONG_CASCADE_PERIOD_S = 30.0  # the cascade image of a long recording, every 30 
 
 def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
     p = sub.add_parser("view", parents=[common], help="a recorded run in Rerun (.rrd or the web viewer)")
-    p.add_argument("bag", type=Path, metavar="BAG", help="bag directory (or a run directory with bag/ in it)")
+    p.add_argument("bag", type=Path, metavar="BAG",
+                   help="the recording: a run directory (holding bag/), a bag directory or an .mcap file")
     out = p.add_mutually_exclusive_group()
     out.add_argument("--rrd", type=Path, default=None, metavar="FILE",
                      help="where to write the recording (default: view.rrd next to the bag directory)")
@@ -50,12 +53,6 @@ def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser)
                    help="timebase display points per second per probe (default: from the length, "
                         f"{WAVEFORM_BUDGET} per probe over the recording, at least {MIN_POINTS_PER_S:g}/s)")
     p.set_defaults(func=cmd_view)
-
-
-def _bag_dir(path: Path) -> Path:
-    if (path / "bag").is_dir() and not any(path.glob("*.mcap")):
-        return path / "bag"
-    return path
 
 
 def convert_bag(bag: Path, rrd: Path, cfg: RigConfig | None, *, diagnose: bool = False,
@@ -136,16 +133,25 @@ def convert_bag(bag: Path, rrd: Path, cfg: RigConfig | None, *, diagnose: bool =
 
 
 def cmd_view(args: argparse.Namespace, cfg: RigConfig) -> int:
-    bag = _bag_dir(args.bag)
+    from .bag.reader import bag_topics, resolve_bag
+    from .bag.rig import bag_config
+    from .output_paths import check_output_file
+
     if not (0 <= args.port <= 65535):
         raise ConfigError("--port", args.port, "a TCP port in [0, 65535] (0: a free one)")
-    if not bag.is_dir():
-        raise RotorRigError(f"no bag directory {bag}")
+    bag = resolve_bag(args.bag)
+    rig_topics = {"/rig/probes", "/rig/keyphasor", "/rig/speed", "/rig/stats", "/rig/diagnostics/events"}
+    if not rig_topics & set(bag_topics(bag)):  # a foreign bag: say so before any warning about its config
+        raise RotorRigError(f"no rig messages in {bag}")
+    cfg = bag_config(bag, args.config, args.overrides,
+                     warn=lambda text: print(f"rotor-rig view: warning: {text}", file=sys.stderr))
     if args.web:
         tmpdir = Path(tempfile.mkdtemp(prefix="rotor-rig-view-"))
         rrd = tmpdir / "view.rrd"
     else:
-        rrd = args.rrd if args.rrd is not None else bag.resolve().parent / "view.rrd"
+        bag_dir = bag if bag.is_dir() else bag.parent
+        rrd = check_output_file(args.rrd if args.rrd is not None else bag_dir.resolve().parent / "view.rrd",
+                                "--rrd")
     signal.signal(signal.SIGTERM, _interrupt)  # a SIGTERM stops the server as Ctrl-C does
     try:
         info = convert_bag(bag, rrd, cfg, diagnose=args.diagnose,

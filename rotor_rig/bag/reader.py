@@ -113,38 +113,44 @@ def bag_files(path: str | os.PathLike[str]) -> list[Path]:
     return files
 
 
-def locate_damage(path: str | os.PathLike[str]) -> str:
-    """Where and how an MCAP file stops being readable, in words: ``"cut short after byte N of M"`` (the
-    record starting at N runs past the end of the file) or ``"corrupt at byte N of M (<what>)"``.
+def locate_damage(path: str | os.PathLike[str]) -> str | None:
+    """Where and how an MCAP file stops being readable, in words, or None when it reads whole.
 
-    A walk over the top-level records from the header: each record's length must fit in the file, its
-    opcode be one MCAP defines, and a chunk must decompress to its stated size and CRC.
+    ``"cut short after byte N of M"`` (the record starting at N runs past the end of the file, or the file
+    ends without its footer) or ``"corrupt at byte N of M (<what>)"``. A walk over the top-level records
+    from the header: each record's length must fit in the file, its opcode be one MCAP defines, and a chunk
+    must decompress to its stated size and CRC (so it reads every chunk: about a second per GB).
     """
-    data = Path(path).read_bytes()
-    size = len(data)
-    if size < len(_MAGIC) or data[: len(_MAGIC)] != _MAGIC:
-        return f"corrupt at byte 0 of {size} (no MCAP magic)"
-    pos = len(_MAGIC)
-    while pos < size:
-        if data[pos:] == _MAGIC[: size - pos] and size - pos == len(_MAGIC):
-            return f"no damage found in {size} bytes"  # the closing magic
-        if pos + 9 > size:
-            return f"cut short after byte {pos} of {size}"
-        opcode = data[pos]
-        (length,) = struct.unpack_from("<Q", data, pos + 1)
-        if opcode not in _OPCODES:
-            return f"corrupt at byte {pos} of {size} (no MCAP record has opcode {opcode:#04x})"
-        end = pos + 9 + length
-        if end > size:
-            if data.endswith(_MAGIC):  # a whole file whose record length is wrong: damage, not a cut
-                return f"corrupt at byte {pos} of {size} (a record length of {length} bytes)"
-            return f"cut short after byte {pos} of {size}"
-        if opcode == Opcode.CHUNK:
-            why = _chunk_damage(data[pos + 9 : end])
-            if why:
-                return f"corrupt at byte {pos} of {size} ({why})"
-        pos = end
-    return f"cut short after byte {pos} of {size} (no footer)"
+    path = Path(path)
+    size = path.stat().st_size
+    with path.open("rb") as f:
+        if f.read(len(_MAGIC)) != _MAGIC:
+            return f"corrupt at byte 0 of {size} (no MCAP magic)"
+        pos = len(_MAGIC)
+        while pos < size:
+            head = f.read(9)
+            if pos + len(_MAGIC) == size and head == _MAGIC:
+                return None  # the closing magic, after the footer
+            if len(head) < 9:
+                return f"cut short after byte {pos} of {size}"
+            opcode = head[0]
+            (length,) = struct.unpack_from("<Q", head, 1)
+            if opcode not in _OPCODES:
+                return f"corrupt at byte {pos} of {size} (no MCAP record has opcode {opcode:#04x})"
+            end = pos + 9 + length
+            if end > size:
+                f.seek(size - len(_MAGIC))
+                if f.read(len(_MAGIC)) == _MAGIC:  # a whole file, yet a record length past it: damage
+                    return f"corrupt at byte {pos} of {size} (a record length of {length} bytes)"
+                return f"cut short after byte {pos} of {size}"
+            if opcode == Opcode.CHUNK:
+                why = _chunk_damage(f.read(length))
+                if why:
+                    return f"corrupt at byte {pos} of {size} ({why})"
+            else:
+                f.seek(end)
+            pos = end
+    return f"cut short after byte {size} of {size} (no closing magic)"
 
 
 def _chunk_damage(body: bytes) -> str:
@@ -265,10 +271,14 @@ class BagStream:
                                 continue
                             yield BagMessage(topic, record.log_time, record.publish_time, bytes(record.data))
                 except (McapError, EOFError, ValueError, OSError, KeyError, IndexError, struct.error,
-                        zstandard.ZstdError):
+                        zstandard.ZstdError) as e:
                     # The reader's own message ("unknown (opcode 45) record has length ... exceeds limit")
                     # names no place; a walk over the records does.
-                    self.error = f"{path}: {locate_damage(path)}"
+                    why = " ".join(str(e).split()) or type(e).__name__
+                    # A record that fails to decode though no CRC says so (a writer that leaves chunk CRCs
+                    # out): the stream stood at the end of it, or of the chunk holding it.
+                    where = f"corrupt at a record ending by byte {f.tell()} of {path.stat().st_size} ({why})"
+                    self.error = f"{path}: {locate_damage(path) or where}"
                     return
 
 

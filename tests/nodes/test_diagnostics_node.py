@@ -154,8 +154,9 @@ def test_live_rub_diagnosis_matches_the_offline_diagnosis_of_the_bag(ros_env, tm
                          env=ros_env, capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     offline = json.loads(out.stdout)
-    live = [{"condition": e.condition, "onset_s": e.onset_s, "clear_s": e.clear_s, "order": e.order,
-             "probe": e.probe} for e in rec.events]
+    from rotor_rig.cli_diagnose import event_json
+
+    live = [event_json(e) for e in rec.events]  # every field, value, detail and revolution included
     assert offline["events"] == live
     received = {(e.condition, e.probe, e.onset_s, e.active) for e in events}  # what this node saw live
     assert received == {(e.condition, e.probe, e.onset_s, a) for e, a in rec.event_messages}
@@ -172,15 +173,15 @@ def _diagnose(*args: str, env=None) -> subprocess.CompletedProcess:
 def test_diagnose_refuses_a_missing_or_corrupt_bag_with_one_line(tmp_path) -> None:
     missing = _diagnose(str(tmp_path / "nope"))
     assert missing.returncode == 1 and missing.stdout == ""
-    assert missing.stderr.count("\n") == 1 and "no bag directory" in missing.stderr
+    assert missing.stderr.count("\n") == 1 and "no such recording" in missing.stderr
     (tmp_path / "empty").mkdir()
-    assert "no MCAP file" in _diagnose(str(tmp_path / "empty")).stderr
+    assert "no recording in it" in _diagnose(str(tmp_path / "empty")).stderr
     bad = tmp_path / "bad"
     bad.mkdir()
     (bad / "bag_0.mcap").write_bytes(b"\x89MCAP0\r\n" + b"not an mcap file" * 10)
     corrupt = _diagnose(str(bad), "--json")
     assert corrupt.returncode == 1 and corrupt.stdout == ""
-    assert corrupt.stderr.count("\n") == 1 and "cannot read" in corrupt.stderr, corrupt.stderr
+    assert corrupt.stderr.count("\n") == 1 and "corrupt at byte 8 " in corrupt.stderr, corrupt.stderr
     assert _diagnose().returncode == 2
     assert _diagnose(str(bad), "--set", "rub.clearance=-1").returncode == 2
 

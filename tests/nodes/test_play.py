@@ -89,11 +89,32 @@ def test_a_cut_bag_plays_its_readable_part_and_exits_1(ros_env, tmp_path) -> Non
     cut.write_bytes(mcap.read_bytes()[: mcap.stat().st_size * 2 // 3])
     proc = _rotor_rig(ros_env, "play", str(cut), "--rate", "10", "--wait", "0")
     assert proc.returncode == 1, proc.stderr
-    assert "unreadable after byte" in proc.stderr and "Traceback" not in proc.stderr
+    assert "cut short after byte" in proc.stderr and "Traceback" not in proc.stderr
     missing = _rotor_rig(ros_env, "play", str(tmp_path / "nothing"))
     assert missing.returncode == 2 and "BAG" in missing.stderr
     bad_rate = _rotor_rig(ros_env, "play", str(bag), "--rate", "0")
     assert bad_rate.returncode == 2 and "--rate" in bad_rate.stderr
+
+
+def test_play_takes_a_run_dir_refuses_an_offset_past_the_end_and_names_a_corrupt_bag(ros_env,
+                                                                                      tmp_path) -> None:
+    run = tmp_path / "run"
+    _foreign_bag(run / "bag")  # a run directory holding bag/
+    for form in (run, run / "bag", next((run / "bag").glob("*.mcap"))):
+        proc = _rotor_rig(ros_env, "play", str(form), "--rate", "100", "--wait", "0")
+        assert proc.returncode == 0 and "played 20 messages" in proc.stdout, proc.stderr
+    past = _rotor_rig(ros_env, "play", str(run), "--start-offset", "1e9")
+    assert past.returncode == 2 and past.stdout == "" and len(past.stderr.strip().splitlines()) == 1
+    assert "--start-offset" in past.stderr and "[0, 0.95] s" in past.stderr, past.stderr
+    mcap = next((run / "bag").glob("*.mcap"))
+    data = bytearray(mcap.read_bytes())
+    chunk = data.index(b"\x06", 8 + 9 + data[9])  # the first record after the header is a chunk (opcode 6)
+    data[chunk + 9 + 80] ^= 0xFF  # inside its compressed messages
+    bad = tmp_path / "flip.mcap"
+    bad.write_bytes(data)
+    proc = _rotor_rig(ros_env, "play", str(bad), "--wait", "0")
+    assert proc.returncode == 1 and "flip.mcap: corrupt at " in proc.stderr, proc.stderr
+    assert "no messages" not in proc.stderr
 
 
 def _messages(bag: Path) -> dict[str, list]:

@@ -69,7 +69,7 @@ def test_view_converts_a_rig_recording(ros_env, tmp_path) -> None:
     assert again.returncode == 0, again.stderr[-2000:]
     assert (tmp_path / "run" / "view.rrd").is_file()
     bad = _rotor_rig(ros_env, "view", str(tmp_path / "nothing"))
-    assert bad.returncode == 1 and "no bag directory" in bad.stderr
+    assert bad.returncode == 1 and "no such recording" in bad.stderr
 
 
 def _colour_pixels(img: np.ndarray, rgb: tuple[int, int, int], tol: int = 40) -> int:
