@@ -125,8 +125,12 @@ class Supervisor:
             args += ["-p", p]
         log_path = self.log_dir / f"{name}.log"
         log = log_path.open("ab")
-        proc = subprocess.Popen(args, env=self.env, stdin=subprocess.DEVNULL, stdout=log,
-                                stderr=subprocess.STDOUT, start_new_session=True)
+        try:
+            proc = subprocess.Popen(args, env=self.env, stdin=subprocess.DEVNULL, stdout=log,
+                                    stderr=subprocess.STDOUT, start_new_session=True)
+        except BaseException:
+            log.close()  # the caller stops the children already started
+            raise
         child = Child(name, module, proc, log_path, log)
         self.children.append(child)
         return child
