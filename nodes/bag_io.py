@@ -1,10 +1,12 @@
 """Reading a recorded rig bag back (`read_rig_bag`) and diagnosing it offline (`diagnose_recording`).
 
-The bag is the recorder's rosbag2 MCAP directory; messages are read with the ``mcap`` package and decoded with
-rclpy's CDR deserializer (``rotor_rig_msgs`` must be installed). `diagnose_recording` feeds a
-`rotor_rig.diagnostics.Monitor` the probe blocks, keyphasor instants and speed readings in the order the
-simulator published them (by time: a chunk's block at its first sample, its keyphasor pulses, its speed at
-its last sample), as the live diagnostics node receives them, so offline and live give the same events.
+The recording is a run directory, a bag directory or an ``.mcap`` file (`rotor_rig.bag.reader.resolve_bag`);
+messages are read with `rotor_rig.bag.reader.BagStream` (CRCs checked; a cut or damaged file is one error line
+saying where) and decoded with rclpy's CDR deserializer (``rotor_rig_msgs`` must be installed).
+`diagnose_recording` feeds a `rotor_rig.diagnostics.Monitor` the probe blocks, keyphasor instants and speed
+readings in the order the simulator published them (by time: a chunk's block at its first sample, its
+keyphasor pulses, its speed at its last sample), as the live diagnostics node receives them, so offline and
+live give the same events.
 """
 
 from __future__ import annotations

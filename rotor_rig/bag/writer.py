@@ -311,7 +311,8 @@ class BagWriter:
         topic : str or int
             Topic name or the channel id :meth:`add_topic` returned.
         log_time_ns : int
-            Receive time (ns since the Unix epoch, or the rig's clock); any order is accepted unless
+            Log time (ns since the Unix epoch, or the rig's clock: the rig's recorder gives the message's
+            own stamp, `rotor_rig.bag.rig.head_stamp_ns`); any order is accepted unless
             ``max_backwards_s`` was given.
         data : bytes-like
             The CDR message as received, stored as is.
