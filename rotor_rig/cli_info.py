@@ -103,8 +103,9 @@ def bag_info(path: str | Path) -> dict[str, Any]:
         "damage": damage,
         "message_count": total,
         "start_ns": start, "end_ns": end,
-        "start_s": None if start is None else start * 1e-9,
-        "duration_s": 0.0 if start is None else (end - start) * 1e-9,
+        "start_s": None if start is None else start / 1e9,
+        "end_s": None if end is None else end / 1e9,
+        "duration_s": 0.0 if start is None else (end - start) / 1e9,
         "topics": sorted(topics.values(), key=lambda t: t["name"]),
         "configuration": _machine_json(machine),
     }
@@ -130,7 +131,7 @@ def _machine_json(machine: dict[str, str] | None) -> dict[str, Any] | None:
 def _time_text(ns: int | None) -> str:
     if ns is None:
         return "-"
-    text = f"{ns * 1e-9:.9f} s"
+    text = f"{ns // 1_000_000_000}.{ns % 1_000_000_000:09d} s"  # exact: a float of 1.7e9 s keeps ~0.2 us
     if ns >= _EPOCH_FROM_NS:
         when = _dt.datetime.fromtimestamp(ns * 1e-9, _dt.UTC).strftime("%Y-%m-%d %H:%M:%S.%f UTC")
         text += f" ({when})"
