@@ -36,12 +36,11 @@ FP_RTOL = 20
 FP_STEPS_PER_REV = 21
 FP_DIVERGENCE_EPS = 22
 FP_H_MIN = 23
-FP_H_MEAN_MIN = 24
-FP_SIZE = 25
+FP_SIZE = 24
 
-# Layout of the float solver-state vector `ts`. TS_T_CHECK: the time at the last step-collapse check.
-TS_T, TS_TPREV, TS_H, TS_ERR_OLD, TS_T_CHECK = 0, 1, 2, 3, 4
-TS_SIZE = 5
+# Layout of the float solver-state vector `ts`.
+TS_T, TS_TPREV, TS_H, TS_ERR_OLD = 0, 1, 2, 3
+TS_SIZE = 4
 
 # Layout of the integer solver-state vector `ist`.
 IS_NEXT_SAMPLE, IS_STEPS, IS_REJECTED, IS_NEXT_REV, IS_STATUS, IS_FEVALS = 0, 1, 2, 3, 4, 5
@@ -54,15 +53,6 @@ STATUS_OK = 0
 STATUS_NONFINITE = 1
 STATUS_ECCENTRICITY = 2
 STATUS_STEP_TOO_SMALL = 3
-STATUS_STEP_COLLAPSED = 4
-
-# Every COLLAPSE_WINDOW accepted steps the kernel checks that their mean size was at least
-# min(fp[FP_H_MEAN_MIN], T_rev / COLLAPSE_STEPS_PER_REV). A mean rather than each step, so that the few
-# tiny steps the controller takes after reaching a speed-profile knot exactly never trip it; a model that
-# only crawls (a contact far too stiff for its clearance) trips it within a fraction of a second of wall
-# time. Valid runs take at most about 1000 steps per revolution (rtol 1e-6) and steps of 1e-5 s or more.
-COLLAPSE_WINDOW = 1000
-COLLAPSE_STEPS_PER_REV = 20000.0
 
 
 @njit(cache=True)
@@ -563,12 +553,6 @@ def advance(z, fz, zp, fzp, tors, ts, ist, AK, AC, AG, BB, f0, P, bidx, fp, tw2,
         ist[IS_STEPS] += 1
         if ist[IS_STATUS] != 0:
             return n_out, n_kp
-        if ist[IS_STEPS] % COLLAPSE_WINDOW == 0:
-            h_floor = min(fp[FP_H_MEAN_MIN], 2.0 * np.pi / max(omega, 1.0) / COLLAPSE_STEPS_PER_REV)
-            if t_new - ts[TS_T_CHECK] < COLLAPSE_WINDOW * h_floor:
-                ist[IS_STATUS] = STATUS_STEP_COLLAPSED
-                return n_out, n_kp
-            ts[TS_T_CHECK] = t_new
         for k in range(2):
             ecc = np.sqrt(z[bidx[2 * k]] ** 2 + z[bidx[2 * k + 1]] ** 2) / clear
             if ecc > stats[0]:

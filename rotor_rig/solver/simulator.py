@@ -23,10 +23,18 @@ from ..speed import RPM, SpeedProfile
 from . import kernel as kn
 from .tableaus import TABLEAUS
 
-# A mean step below this (or below T_rev / kernel.COLLAPSE_STEPS_PER_REV, whichever is smaller) means the
-# step size has collapsed (STATUS_STEP_COLLAPSED): valid runs step 1e-5 s or more (rtol 1e-6 included) and
-# at most about 1000 times per revolution; a model this stiff needs hours per simulated second.
+# Step-collapse check (a model too stiff to integrate, e.g. a rub contact far too stiff for its clearance,
+# which would crawl for hours with no output): over every COLLAPSE_WINDOW steps the mean step must be at
+# least min(H_MEAN_MIN_S, T_rev / COLLAPSE_STEPS_PER_REV). Valid runs step 1e-5 s or more (rtol 1e-6
+# included) and at most about 1000 times per revolution. A mean, so that the few tiny steps the controller
+# takes after landing on a speed-profile knot never trip it. It runs here, between kernel calls of at most
+# COLLAPSE_PIECE_S each, not in the kernel: any code added to the kernel's loop changes how LLVM compiles
+# its fast-math arithmetic, and valid runs would no longer be bit-identical to earlier versions.
 H_MEAN_MIN_S = 1e-6
+COLLAPSE_STEPS_PER_REV = 20000.0
+COLLAPSE_WINDOW = 1000
+COLLAPSE_PIECE_S = 0.01
+STATUS_STEP_COLLAPSED = 100  # set in ist[IS_STATUS] by the Simulator, never by the kernel
 
 
 @dataclass(frozen=True)
@@ -151,10 +159,11 @@ class Simulator:
         self._ts[kn.TS_T] = self._ts[kn.TS_TPREV] = profile.knots_t[0]
         self._ts[kn.TS_H] = 2 * np.pi / max(profile.knots_omega[0], 1.0) / 256
         self._ts[kn.TS_ERR_OLD] = 1.0
-        self._ts[kn.TS_T_CHECK] = profile.knots_t[0]
         self._ist = np.zeros(kn.IS_SIZE, dtype=np.int64)
         self._ist[kn.IS_NEXT_SAMPLE] = int(np.ceil(profile.knots_t[0] * self.fs_hz - 1e-9))
         self._k_first = int(self._ist[kn.IS_NEXT_SAMPLE])
+        self._window = (float(self._ts[kn.TS_T]), 0)  # start of the collapse-check window: time, steps
+        self._collapse = ""
         self._ist[kn.IS_NEXT_REV] = int(np.floor(profile.knots_phase[0] / (2 * np.pi))) + 1
         self.stats = SolverStats()
 
@@ -208,7 +217,6 @@ class Simulator:
         fp[kn.FP_STEPS_PER_REV] = steps_per_rev
         fp[kn.FP_DIVERGENCE_EPS] = cfg.solver.divergence_eps
         fp[kn.FP_H_MIN] = 1e-10
-        fp[kn.FP_H_MEAN_MIN] = H_MEAN_MIN_S
         self._fp = fp
         # Error scale: each coordinate's typical amplitude, so the tolerance is relative to the motion it
         # can have rather than to its (often near-zero) current value. Boundary coordinates: the bearing
@@ -307,8 +315,8 @@ class Simulator:
         ------
         DivergenceError
             If the state becomes non-finite, a journal leaves ``solver.divergence_eps`` × clearance, or the
-            step size collapses (kernel.STATUS_STEP_COLLAPSED: a mean step below ``H_MEAN_MIN_S`` and below
-            T_rev / kernel.COLLAPSE_STEPS_PER_REV over kernel.COLLAPSE_WINDOW steps).
+            step size collapses (a mean step below ``H_MEAN_MIN_S`` and below T_rev /
+            ``COLLAPSE_STEPS_PER_REV`` over ``COLLAPSE_WINDOW`` steps).
         """
         n_samples = int(round(duration_s * self.fs_hz))
         if n_samples < 0 or not np.isfinite(duration_s):
@@ -330,12 +338,25 @@ class Simulator:
         steps0, fev0 = int(self._ist[kn.IS_STEPS]), int(self._ist[kn.IS_FEVALS])
         rej0 = int(self._ist[kn.IS_REJECTED])
         wall0 = time.perf_counter()
-        got, got_kp = kn.advance(
-            self._z, self._fz, self._zp, self._fzp, self._tors, self._ts, self._ist, self._AK, self._AC,
-            self._AG, self._BB, self._f0, self._P, self._bidx, self._fp, self._tw2, self._tc, self._tg,
-            p.knots_t, p.knots_omega, p.knots_phase, tab.a, tab.c, tab.m, tab.e, tab.alpha, tab.gamma_i,
-            tab.new_f, tab.gamma, tab.error_order, self._scale, self.fs_hz, k0 + n_samples, out, kp_t, kp_z,
-            self._stats)
+        # Kernel calls of at most COLLAPSE_PIECE_S, writing into consecutive rows of the same buffers: the
+        # steps do not depend on where a call ends, so the samples are those of one call.
+        piece = max(1, int(round(COLLAPSE_PIECE_S * self.fs_hz)))
+        k_end = k0 + n_samples
+        got = got_kp = 0
+        while self._ist[kn.IS_STATUS] == kn.STATUS_OK:
+            end = min(k_end, int(self._ist[kn.IS_NEXT_SAMPLE]) + piece)
+            g, g_kp = kn.advance(
+                self._z, self._fz, self._zp, self._fzp, self._tors, self._ts, self._ist, self._AK, self._AC,
+                self._AG, self._BB, self._f0, self._P, self._bidx, self._fp, self._tw2, self._tc, self._tg,
+                p.knots_t, p.knots_omega, p.knots_phase, tab.a, tab.c, tab.m, tab.e, tab.alpha, tab.gamma_i,
+                tab.new_f, tab.gamma, tab.error_order, self._scale, self.fs_hz, end, out[got:], kp_t[got_kp:],
+                kp_z[got_kp:], self._stats)
+            got += g
+            got_kp += g_kp
+            if self._ist[kn.IS_STATUS] == kn.STATUS_OK:
+                self._check_collapse()
+            if self._ist[kn.IS_NEXT_SAMPLE] >= k_end:
+                break
         wall = time.perf_counter() - wall0
         status = int(self._ist[kn.IS_STATUS])
         if status != kn.STATUS_OK:
@@ -343,7 +364,7 @@ class Simulator:
                       kn.STATUS_ECCENTRICITY: f"journal eccentricity ratio beyond solver.divergence_eps = "
                                               f"{self._fp[kn.FP_DIVERGENCE_EPS]:g}",
                       kn.STATUS_STEP_TOO_SMALL: "step size fell below 1e-10 s",
-                      kn.STATUS_STEP_COLLAPSED: self._collapse_reason()}[status]
+                      STATUS_STEP_COLLAPSED: self._collapse}[status]
             state = self._zp if not np.all(np.isfinite(self._z)) else self._z
             raise DivergenceError(self._ts[kn.TS_T], state, reason)
         self.stats.steps += int(self._ist[kn.IS_STEPS]) - steps0
@@ -358,13 +379,22 @@ class Simulator:
             keyphasor_v=kp_z[:got_kp, n:].copy(), speed_rad_s=p.omega(t), phase_rad=p.phase(t),
         )
 
-    def _collapse_reason(self) -> str:
-        t = float(self._ts[kn.TS_T])
-        h = (t - self._ts[kn.TS_T_CHECK]) / kn.COLLAPSE_WINDOW
+    def _check_collapse(self) -> None:
+        """Close the collapse-check window once it holds COLLAPSE_WINDOW steps; mark a collapse in the
+        status (so that, like a divergence, every later call raises until a `restore`)."""
+        t, steps = float(self._ts[kn.TS_T]), int(self._ist[kn.IS_STEPS])
+        t0, steps0 = self._window
+        if steps - steps0 < COLLAPSE_WINDOW:
+            return
+        h = (t - t0) / (steps - steps0)
         t_rev = 2 * np.pi / max(float(self._profile.omega(t)), 1.0)
-        return (f"the step size collapsed: a mean step of {h:.3g} s over the last {kn.COLLAPSE_WINDOW} "
-                f"steps, {t_rev / h:.3g} steps per revolution (valid runs take at most about 1000); the "
-                "model is too stiff to integrate, e.g. rub.stiffness for the rub.clearance")
+        if h < min(H_MEAN_MIN_S, t_rev / COLLAPSE_STEPS_PER_REV):
+            self._collapse = (f"the step size collapsed: a mean step of {h:.3g} s over the last "
+                              f"{steps - steps0} steps, {t_rev / h:.3g} steps per revolution (valid runs "
+                              "take at most about 1000); the model is too stiff to integrate, e.g. "
+                              "rub.stiffness for the rub.clearance")
+            self._ist[kn.IS_STATUS] = STATUS_STEP_COLLAPSED
+        self._window = (t, steps)
 
     def update_profile(self, profile: SpeedProfile) -> None:
         """Replace the speed profile for the future (a live speed command); state and step size are kept.
@@ -441,6 +471,7 @@ class Simulator:
         self._ist[:] = state.ist
         self._tors[:] = state.torsion
         self._stats[:] = state.stats
+        self._window = (float(self._ts[kn.TS_T]), int(self._ist[kn.IS_STEPS]))
 
     def set_lateral_state(self, q: np.ndarray, v: np.ndarray) -> None:
         """Replace the lateral reduced coordinates and velocities (an initial condition, a perturbation).

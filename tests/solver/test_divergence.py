@@ -125,13 +125,16 @@ def test_max_speed_itself_is_accepted() -> None:
 def test_collapsed_step_is_a_divergence_with_its_time() -> None:
     """Issue 10 item 12: a contact far too stiff for its clearance (k_r = 1e12 N/m^1.5 against a 1-µm gap at
     5200 rpm) made the solver crawl at ~2e-7 s steps, 5e4 per revolution, with no output for minutes. The
-    step-collapse check (a mean step below min(1e-6 s, T_rev / 20000) over 1000 steps) stops it at once."""
+    step-collapse check (a mean step below min(1e-6 s, T_rev / 20000) over 1000 steps or more, looked at
+    after every 10 ms of simulated time) stops it at once."""
     sim = make(["rub.clearance=1e-6", "rub.stiffness=1e12"], 5200.0)
     t0 = time.perf_counter()
     err, chunks = run_until_divergence(sim, chunk_s=0.01, n_max=20)
-    assert time.perf_counter() - t0 < 20.0  # the crawl takes minutes; detection 1000s of steps (~0.1 s)
+    assert time.perf_counter() - t0 < 20.0  # the crawl takes minutes; detected after one piece (~1 s)
     assert "step size collapsed" in err.reason and "steps per revolution" in err.reason
-    assert 0.0 < err.t_s < 0.01 and np.all(np.isfinite(err.state))
+    assert 0.0 < err.t_s <= 0.011 and np.all(np.isfinite(err.state))
+    with pytest.raises(DivergenceError):  # and it stays diverged
+        sim.advance(0.001)
     assert str(err).startswith("simulation diverged at t =")
 
 
