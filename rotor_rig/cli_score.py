@@ -70,24 +70,25 @@ def cmd_scenarios(args: argparse.Namespace, cfg: RigConfig) -> int:
     return 0
 
 
+def _is_bag_dir(path: Path) -> bool:
+    return any(path.glob("*.mcap")) or (path / "metadata.yaml").exists()
+
+
 def _find_runs(path: Path) -> list[tuple[Path, Path | None]]:
-    """(bag, scenario.json or None) for a scenario dir, a run or bag dir, an .mcap file or a folder of
-    scenario dirs."""
+    """(bag, scenario.json or None) for a scenario or run dir (holding bag/), a bag dir, an .mcap file or a
+    folder of scenario dirs."""
+    def one(bag: Path, sj: Path) -> list[tuple[Path, Path | None]]:
+        return [(bag, sj if sj.exists() else None)]
+
     if path.is_file():
-        sj = path.parent.parent / "scenario.json"
-        return [(path, sj if sj.exists() else None)]
-    if any(path.glob("*.mcap")):
-        sj = path.parent / "scenario.json"
-        return [(path, sj if sj.exists() else None)]
-    if (path / "metadata.yaml").exists():
-        sj = path.parent / "scenario.json"
-        return [(path, sj if sj.exists() else None)]
-    if (path / "bag" / "metadata.yaml").exists():
-        sj = path / "scenario.json"
-        return [(path / "bag", sj if sj.exists() else None)]
+        return one(path, path.parent.parent / "scenario.json")
+    if _is_bag_dir(path):
+        return one(path, path.parent / "scenario.json")
+    if (path / "bag").is_dir():
+        return one(path / "bag", path / "scenario.json")
     runs = []
     for d in sorted(p for p in path.iterdir() if p.is_dir()) if path.is_dir() else ():
-        if (d / "metadata.yaml").exists() or (d / "bag" / "metadata.yaml").exists():
+        if _is_bag_dir(d) or (d / "bag").is_dir():
             runs += _find_runs(d)
     if not runs:
         raise ConfigError("path", str(path), "a bag directory, a scenario directory or a folder of them")

@@ -161,3 +161,15 @@ def test_a_bit_flipped_bag_is_one_line_saying_where(run_dir: Path, tmp_path: Pat
     for code, _, err in results:
         assert code == 1 and len(err.strip().splitlines()) == 1, err
         assert "corrupt at byte " in err and "bag_0.mcap" in err, err
+
+
+def test_a_cut_bag_is_one_line_saying_where(run_dir: Path, tmp_path: Path, capsys) -> None:
+    data = (run_dir / "bag" / "bag_0.mcap").read_bytes()
+    run = tmp_path / "cut"
+    (run / "bag").mkdir(parents=True)
+    (run / "bag" / "bag_0.mcap").write_bytes(data[: len(data) // 2])  # no metadata.yaml either
+    for cmd, extra in (("diagnose", ()), ("score", ()), ("view", ("--rrd", str(tmp_path / "x.rrd")))):
+        code, out, err = _cli(capsys, cmd, str(run), *extra)
+        assert code == 1 and len(err.strip().splitlines()) == 1, (cmd, err)
+        assert "bag_0.mcap: cut short after byte " in err and f" of {len(data) // 2}" in err, (cmd, err)
+        assert "opcode" not in err
