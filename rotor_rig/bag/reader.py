@@ -119,7 +119,7 @@ def locate_damage(path: str | os.PathLike[str]) -> str | None:
     ``"cut short after byte N of M"`` (the record starting at N runs past the end of the file, or the file
     ends without its footer) or ``"corrupt at byte N of M (<what>)"``. A walk over the top-level records
     from the header: each record's length must fit in the file, its opcode be one MCAP defines, and a chunk
-    must decompress to its stated size and CRC (so it reads every chunk: about a second per GB).
+    must decompress to its stated size and CRC (so it reads every chunk: ~5 s per GB on the 2-core host).
     """
     path = Path(path)
     size = path.stat().st_size
