@@ -9,10 +9,10 @@ whole TOML with ``--json``) and whether the bag is complete.
 Complete or cut: a file whose summary and footer read, and whose chunks all decompress to their size and
 CRC, is complete; its figures come from the summary (no message is decoded; checking the chunks takes about
 5 s per GB of bag on the 2-core development host). A file without a summary is read from its start up to
-the damage: the figures are those of the readable part. Either way the status says where reading stops (``cut short after byte N of M`` or
-``corrupt at byte N of M (...)``); the command then exits 1, as ``play`` does for a cut bag, after printing
-everything it could read. ``rotor_rig.bag.recover_bag`` makes a cut bag whole again. Exit 0: complete;
-1: cut, damaged or unreadable; 2: bad input.
+the damage: the figures are those of the readable part. Either way the status says where reading stops
+(``cut short after byte N of M`` or ``corrupt at byte N of M (...)``); the command then exits 1, as
+``play`` does for a cut bag, after printing everything it could read. ``rotor_rig.bag.recover_bag`` makes a
+cut bag whole again. Exit 0: complete; 1: cut, damaged or unreadable; 2: bad input.
 """
 
 from __future__ import annotations
