@@ -55,6 +55,10 @@ def test_a_loaded_and_an_unloaded_run_log_the_same_times(ros_env, ros_domain_id,
         burner.kill()
         burner.wait()
     quiet, loaded = _log_times(tmp_path / "quiet" / "bag"), _log_times(tmp_path / "loaded" / "bag")
+    for bag in (quiet, loaded):
+        # The /clock 0 the simulator sends as it starts goes out before its writers wait for the recorder's
+        # readers (await_subscribers holds back the chunks), so a bag has it or not, by discovery timing.
+        bag["/clock"] = [(log, stamp) for log, stamp in bag["/clock"] if stamp > 0]
     assert set(quiet) == set(SIM_TOPICS)
     for topic in SIM_TOPICS:
         assert quiet[topic] == loaded[topic], topic
