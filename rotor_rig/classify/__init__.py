@@ -17,7 +17,7 @@ Examples
 
 from .decision import Classification, classify
 from .geometry import correlation_dimension, poincare_geometry
-from .lyapunov import largest_lyapunov, lyapunov_from_map
+from .lyapunov import largest_lyapunov
 from .period import cluster_count, orbit_size, period_n
 from .spectrum_floor import broadband_floor_db
 from .zero_one import zero_one_test
@@ -29,7 +29,6 @@ __all__ = [
     "cluster_count",
     "correlation_dimension",
     "largest_lyapunov",
-    "lyapunov_from_map",
     "orbit_size",
     "period_n",
     "poincare_geometry",

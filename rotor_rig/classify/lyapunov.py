@@ -22,7 +22,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-__all__ = ["largest_lyapunov", "lyapunov_from_map"]
+__all__ = ["largest_lyapunov"]
 
 
 def _checked(x: np.ndarray, shape: tuple[int, ...], k: int, which: str) -> np.ndarray:
@@ -130,6 +130,3 @@ def largest_lyapunov(step: Callable[[np.ndarray], np.ndarray], x0: np.ndarray, n
         y = _perturbed(x, (d0 / d) * sep * w, d0)
     return total / n_iter
 
-
-lyapunov_from_map = largest_lyapunov
-"""Alias of :func:`largest_lyapunov`: the general map form that a once-per-revolution rotor wrapper calls."""

@@ -13,10 +13,10 @@ from typing import Literal
 
 import numpy as np
 
-from ..signal.spectrum import dominant_lines, full_spectrum, order_spectrum
+from ..signal.spectrum import dominant_lines, full_spectrum
 from .order_tracking import centerline
 
-__all__ = ["Line", "find_lines", "orbit_xy", "pair_full_spectrum", "pair_order_spectrum"]
+__all__ = ["Line", "find_lines", "orbit_xy", "pair_full_spectrum"]
 
 Direction = Literal["forward", "reverse"]
 
@@ -53,12 +53,6 @@ def _pair_inverse(angle_x_deg: float, angle_y_deg: float) -> tuple[tuple[float, 
     ex = centerline(1.0, 0.0, angle_x_deg, angle_y_deg)
     ey = centerline(0.0, 1.0, angle_x_deg, angle_y_deg)
     return (ex[0], ey[0]), (ex[1], ey[1])
-
-
-def pair_order_spectrum(d: np.ndarray, phase_rad: np.ndarray, points_per_rev: int = 64
-                        ) -> tuple[np.ndarray, np.ndarray]:
-    """Order spectrum of one probe (`rotor_rig.signal.order_spectrum`, Hann)."""
-    return order_spectrum(d, phase_rad, points_per_rev)
 
 
 def pair_full_spectrum(d_x: np.ndarray, d_y: np.ndarray, angle_x_deg: float, angle_y_deg: float,

@@ -68,12 +68,6 @@ def rayleigh_damping(M: np.ndarray, K: np.ndarray, a: float, b: float) -> np.nda
     return a * M + b * K
 
 
-def rayleigh_coefficients(f1_hz: float, f2_hz: float, zeta: float) -> tuple[float, float]:
-    """Rayleigh a (1/s), b (s) giving damping ratio ``zeta`` at two frequencies (MODEL.md §7)."""
-    w1, w2 = 2 * np.pi * f1_hz, 2 * np.pi * f2_hz
-    return 2 * zeta * w1 * w2 / (w1 + w2), 2 * zeta / (w1 + w2)
-
-
 def gravity_load(M: np.ndarray, g: float) -> np.ndarray:
     """Consistent gravity load −g M r_y, r_y = rigid unit translation along y (MODEL.md §6.2)."""
     r_y = np.zeros(M.shape[0])

@@ -15,7 +15,6 @@ from rotor_rig.classify import (
     cluster_count,
     correlation_dimension,
     largest_lyapunov,
-    lyapunov_from_map,
     orbit_size,
     period_n,
     poincare_geometry,
@@ -285,10 +284,9 @@ def test_lyapunov_superstable_orbit_is_finite() -> None:
     assert np.isfinite(lam) and lam < -10
 
 
-def test_lyapunov_is_deterministic_and_aliased() -> None:
+def test_lyapunov_is_deterministic() -> None:
     step = lambda x: 4.0 * x * (1.0 - x)  # noqa: E731
     assert largest_lyapunov(step, [0.3], 500) == largest_lyapunov(step, [0.3], 500)
-    assert lyapunov_from_map is largest_lyapunov
 
 
 def test_lyapunov_errors() -> None:
