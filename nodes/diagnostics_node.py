@@ -1,7 +1,7 @@
 """DiagnosticsNode: the rig's condition monitor, `rotor_rig.diagnostics.Monitor` over the measured topics.
 
 It subscribes to /rig/probes, /rig/keyphasor and /rig/speed (never /rig/ground_truth), feeds every message
-to one `Monitor` as it arrives (settings: `nodes.bag_io.monitor_config`), and publishes
+to one `Monitor` as it arrives (settings: `rotor_rig.recording.monitor_config`), and publishes
 
 - ``/rig/diagnostics/features``: one `RevolutionFeatures` per analysed revolution;
 - ``/rig/diagnostics/events``: a `ConditionEvent` at each onset (``active`` true) and clear;
@@ -10,7 +10,7 @@ to one `Monitor` as it arrives (settings: `nodes.bag_io.monitor_config`), and pu
   once when an event opens or closes.
 
 Every time in its outputs is the data's clock (the monitor's), so a recorded run diagnosed offline
-(`nodes.bag_io.diagnose_recording`, ``rotor-rig diagnose``) gives the same features and events.
+(`rotor_rig.recording.diagnose_recording`, ``rotor-rig diagnose``) gives the same features and events.
 Parameters: ``config_file`` and ``overrides`` (``section.key=value``, as ``--set``): the rig configuration
 the monitor's levels and stator gap come from; ``diagnostics_period_s`` (1.0). After a simulator reset
 (a probe block at sample 0 again) the monitor starts over.
@@ -27,46 +27,18 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
 
 from nodes import convert, topics
-from nodes.bag_io import monitor_config
 from nodes.spin import run_node
 from rotor_rig.config import load_config
-from rotor_rig.diagnostics import Event, Features, Monitor
+from rotor_rig.diagnostics import Features, Monitor
+from rotor_rig.diagnostics.tracker import EventTracker
 from rotor_rig.errors import ConfigError
+from rotor_rig.recording import monitor_config
 
 SUBSCRIBER_DEPTH = 1000  # deep reader queues: a busy monitor must not lose blocks (a gap is a sensor fault)
 # Revolutions' features the monitor keeps (`Monitor.features`). The node publishes each revolution's as it is
 # analysed and never reads them back, so it keeps few: the library's default (100 000, for offline use) at
 # ~4 kB a revolution (8 channels) grew the node by ~12 MiB per minute at 3000 rpm until the cap, ~0.4 GiB.
 LIVE_HISTORY = 100
-
-
-def _key(e: Event) -> tuple:
-    return (e.condition, e.probe, e.onset_s, e.revolution)
-
-
-class EventTracker:
-    """What of `Monitor.events` is new since the last look: events that opened, and events that closed.
-
-    Returns (event, active) pairs in the monitor's event order; an event that opened and closed between two
-    looks (an instantaneous sensor fault, say) comes twice, first as active.
-    """
-
-    def __init__(self) -> None:
-        self._state: dict[tuple, bool] = {}  # key -> still active as last published
-
-    def update(self, events: tuple[Event, ...]) -> list[tuple[Event, bool]]:
-        out: list[tuple[Event, bool]] = []
-        for e in events:
-            k = _key(e)
-            was = self._state.get(k)
-            if was is None:
-                out.append((e, True))
-                if not e.active:
-                    out.append((e, False))
-            elif was and not e.active:
-                out.append((e, False))
-            self._state[k] = e.active
-        return out
 
 
 class DiagnosticsNode(Node):

@@ -45,12 +45,14 @@ _LIVELINESS = {0: "system_default", 1: "automatic", 3: "manual_by_topic", 4: "un
 
 @dataclass(frozen=True)
 class BagTopic:
-    """A channel of the bag: topic name, ``pkg/msg/Type`` and the QoS its publishers offered (or none)."""
+    """A channel of the bag: topic name, ``pkg/msg/Type``, the QoS its publishers offered (or none), and the
+    type's schema as recorded (``ros2msg`` text, `rotor_rig.bag.cdr`; ``""`` when the bag has none)."""
 
     name: str
     type_name: str
     encoding: str
     qos: tuple[QosProfile, ...] = ()
+    schema_text: str = field(default="", compare=False, repr=False)
 
 
 @dataclass(frozen=True)
@@ -260,7 +262,8 @@ class BagStream:
                             schema = schemas.get(record.schema_id)
                             topic = BagTopic(record.topic, schema.name if schema else "",
                                              record.message_encoding,
-                                             parse_qos(record.metadata.get("offered_qos_profiles", "")))
+                                             parse_qos(record.metadata.get("offered_qos_profiles", "")),
+                                             _schema_text(schema))
                             channels[record.id] = topic
                             self.topics_seen.setdefault(topic.name, topic)
                         elif isinstance(record, Message):
@@ -282,6 +285,13 @@ class BagStream:
                     return
 
 
+def _schema_text(schema: Schema | None) -> str:
+    """A ``ros2msg`` schema's text (``""`` for none, or for another encoding)."""
+    if schema is None or schema.encoding != "ros2msg":
+        return ""
+    return schema.data.decode("utf-8", errors="replace")
+
+
 def bag_topics(path: str | os.PathLike[str]) -> dict[str, BagTopic]:
     """The bag's channels, from each file's summary, or by a scan where a file has none (cut short)."""
     out: dict[str, BagTopic] = {}
@@ -301,7 +311,8 @@ def bag_topics(path: str | os.PathLike[str]) -> dict[str, BagTopic]:
         for ch in summary.channels.values():
             schema = summary.schemas.get(ch.schema_id)
             out.setdefault(ch.topic, BagTopic(ch.topic, schema.name if schema else "", ch.message_encoding,
-                                              parse_qos(ch.metadata.get("offered_qos_profiles", ""))))
+                                              parse_qos(ch.metadata.get("offered_qos_profiles", "")),
+                                              _schema_text(schema)))
     return out
 
 
