@@ -9,7 +9,6 @@ that there is one time source). Topics whose type is not installed are skipped w
 from __future__ import annotations
 
 import importlib
-import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -191,9 +190,3 @@ def _clock(t_ns: int) -> Clock:
     msg = Clock()
     msg.clock.sec, msg.clock.nanosec = divmod(int(t_ns), 1_000_000_000)
     return msg
-
-
-def check_rate(rate: float) -> float:
-    if not (math.isfinite(rate) and 0 < rate <= 1000):
-        raise ValueError(f"--rate = {rate!r}: a playback speed in (0, 1000]")
-    return rate
