@@ -134,7 +134,7 @@ def _baseline(bag: Path) -> tuple[float, int]:
 
 
 def run(quick: bool = False, keep: Path | None = None) -> dict:
-    from rotor_rig.cli_view import convert_bag
+    from rotor_rig.cli.view import convert_bag
     from rotor_rig.config import load_config
 
     work = Path(tempfile.mkdtemp(prefix="rotor-rig-bench-view-")) if keep is None else Path(keep)

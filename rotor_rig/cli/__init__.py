@@ -31,14 +31,14 @@ from pathlib import Path
 from types import ModuleType
 from typing import TYPE_CHECKING, NoReturn
 
-from . import __version__
-from .config import RigConfig, config_to_toml, load_config, validate_speed_rpm
-from .errors import ConfigError, DivergenceError, RotorRigError
-from .output_paths import check_output_dir, check_output_file
+from .. import __version__
+from ..config import RigConfig, config_to_toml, load_config, validate_speed_rpm
+from ..errors import ConfigError, DivergenceError, RotorRigError
+from ..output_paths import check_output_dir, check_output_file
 
 if TYPE_CHECKING:
-    from .model import RotorModel
-    from .simulate import SimulationResult
+    from ..model import RotorModel
+    from ..simulate import SimulationResult
 
 # The heavy modules (scipy in linear, numba in the solver, matplotlib in plots) are imported inside the
 # commands that need them, so `--version`, `--help` and input errors answer at once.
@@ -109,8 +109,8 @@ def _finite_or_none(v: float) -> float | None:
 
 
 def _cmd_modes(args: argparse.Namespace, cfg: RigConfig) -> int:
-    from .linear import modes
-    from .model import build_model
+    from ..linear import modes
+    from ..model import build_model
 
     speed = _mode_speed(cfg, args.speed_rpm)
     max_hz = _positive(args.max_hz, "--max-hz", "Hz")
@@ -133,7 +133,7 @@ def _critical_speeds(model: RotorModel, lo_hi: tuple[float, float]) -> list[dict
     A crossing by a heavily damped root (an oil-film mode with ζ near 1) is no resonance; the damping ratio
     lets the reader tell.
     """
-    from .linear import critical_speeds, modes
+    from ..linear import critical_speeds, modes
 
     out = []
     for c in critical_speeds(model, lo_hi):
@@ -149,7 +149,7 @@ def _unbalance_peaks(model: RotorModel, cfg: RigConfig, lo_hi: tuple[float, floa
     """Interior maxima of the linear 1X unbalance response of both disks on a 10-rpm grid (MODEL.md §15.4)."""
     import numpy as np
 
-    from .linear import unbalance_response
+    from ..linear import unbalance_response
 
     lo, hi = lo_hi
     speeds = np.arange(lo, hi + 0.5 * UNBALANCE_GRID_RPM, UNBALANCE_GRID_RPM)
@@ -164,7 +164,7 @@ def _unbalance_peaks(model: RotorModel, cfg: RigConfig, lo_hi: tuple[float, floa
 
 
 def _cmd_critical(args: argparse.Namespace, cfg: RigConfig) -> int:
-    from .model import build_model
+    from ..model import build_model
 
     lo_hi = _speed_range(cfg, args.speed_range_rpm)
     model = build_model(cfg)
@@ -188,9 +188,9 @@ def _cmd_critical(args: argparse.Namespace, cfg: RigConfig) -> int:
 def _cmd_campbell(args: argparse.Namespace, cfg: RigConfig) -> int:
     import numpy as np
 
-    from .linear import campbell
-    from .model import build_model
-    from .plots import plot_campbell
+    from ..linear import campbell
+    from ..model import build_model
+    from ..plots import plot_campbell
 
     lo, hi = _speed_range(cfg, args.speed_range_rpm)
     max_hz = _positive(args.max_hz, "--max-hz", "Hz")
@@ -238,7 +238,7 @@ def _summary_lines(summary: dict, cfg: RigConfig) -> list[str]:
 
 def _run(cfg: RigConfig, speed_rpm: float, duration_s: float, transient_revs: int,
          fs_hz: float | None) -> SimulationResult:
-    from .simulate import run_constant_speed
+    from ..simulate import run_constant_speed
 
     try:
         return run_constant_speed(cfg, speed_rpm, duration_s, transient_revs, fs_hz)
@@ -252,7 +252,7 @@ def _run(cfg: RigConfig, speed_rpm: float, duration_s: float, transient_revs: in
 
 
 def _cmd_simulate(args: argparse.Namespace, cfg: RigConfig) -> int:
-    from .simulate import save_npz
+    from ..simulate import save_npz
 
     if args.out is not None:
         check_output_file(args.out, "--out")
@@ -263,7 +263,7 @@ def _cmd_simulate(args: argparse.Namespace, cfg: RigConfig) -> int:
     if args.out is not None:
         written.append(save_npz(result, args.out))
     if args.figures is not None:
-        from .plots import save_run_figures
+        from ..plots import save_run_figures
 
         written += save_run_figures(result, args.figures)
     if args.json:
@@ -292,8 +292,8 @@ def _new_run_dir(root: Path, stamp: str | None = None) -> Path:
 
 
 def _cmd_run_default(args: argparse.Namespace, cfg: RigConfig) -> int:
-    from .plots import save_run_figures
-    from .simulate import save_npz
+    from ..plots import save_run_figures
+    from ..simulate import save_npz
 
     check_output_dir(args.out, "--out")
     result = _run(cfg, DEFAULT_SPEED_RPM, DEFAULT_DURATION_S, DEFAULT_TRANSIENT_REVS, None)
@@ -405,37 +405,37 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="print where things went and the summary as JSON")
     p.set_defaults(func=_cmd_run_default)
 
-    from . import cli_sweep
+    from . import sweep
 
-    cli_sweep.add_parser(sub, common)
+    sweep.add_parser(sub, common)
 
-    from . import cli_rig
+    from . import rig
 
-    cli_rig.add_parser(sub, common)
+    rig.add_parser(sub, common)
 
-    from . import cli_diagnose
+    from . import diagnose
 
-    cli_diagnose.add_parser(sub, common)
+    diagnose.add_parser(sub, common)
 
-    from . import cli_play
+    from . import play
 
-    cli_play.add_parser(sub, common)
+    play.add_parser(sub, common)
 
-    from . import cli_score
+    from . import score
 
-    cli_score.add_parser(sub, common)
+    score.add_parser(sub, common)
 
-    from . import cli_reproduce
+    from . import reproduce
 
-    cli_reproduce.add_parser(sub, common)
+    reproduce.add_parser(sub, common)
 
-    from . import cli_view
+    from . import view
 
-    cli_view.add_parser(sub, common)
+    view.add_parser(sub, common)
 
-    from . import cli_info
+    from . import info
 
-    cli_info.add_parser(sub, common)
+    info.add_parser(sub, common)
 
     p = sub.add_parser("bench", parents=[common],
                        help="solver real-time-factor benchmark (bench/solver_rtf.py)")
@@ -486,6 +486,3 @@ def main(argv: Sequence[str] | None = None) -> int:
         _fail("interrupted")
         return EXIT_INTERRUPTED
 
-
-if __name__ == "__main__":
-    sys.exit(main())

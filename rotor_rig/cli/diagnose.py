@@ -25,7 +25,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from .config import RigConfig
+from ..config import RigConfig
 
 
 def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
@@ -44,7 +44,7 @@ def _num(v: float | None) -> float | None:
 
 def report(rec: Any, monitor: Any, revolutions: int) -> dict[str, Any]:
     """The JSON report of a diagnosed `RigRecording`."""
-    from .diagnostics import CONDITIONS
+    from ..diagnostics import CONDITIONS
 
     events = monitor.events
     counts = {c: sum(e.condition == c for e in events) for c in CONDITIONS}
@@ -101,7 +101,7 @@ def run(args: argparse.Namespace, cfg: RigConfig) -> int:
     """Read the bag, diagnose it, print the report."""
     from nodes.bag_io import diagnose_recording, read_rig_bag
 
-    from .bag.rig import bag_config
+    from ..bag.rig import bag_config
 
     rec = read_rig_bag(args.bag)
     cfg = bag_config(rec.bag_dir, args.config, args.overrides,

@@ -24,7 +24,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from .config import RigConfig
+from ..config import RigConfig
 
 EXIT_OK, EXIT_DAMAGED = 0, 1
 _EPOCH_FROM_NS = 10**18 // 2  # log times past ~2001 are wall-clock (foreign bags); below, simulation time
@@ -51,8 +51,8 @@ def bag_info(path: str | Path) -> dict[str, Any]:
     """
     from mcap.reader import make_reader
 
-    from .bag.reader import BagStream, bag_files, locate_damage, parse_qos, resolve_bag
-    from .bag.rig import read_machine
+    from ..bag.reader import BagStream, bag_files, locate_damage, parse_qos, resolve_bag
+    from ..bag.rig import read_machine
 
     where = resolve_bag(path)
     files = bag_files(where)

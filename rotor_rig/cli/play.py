@@ -11,8 +11,8 @@ import os
 import sys
 from pathlib import Path
 
-from .config import RigConfig
-from .errors import ConfigError
+from ..config import RigConfig
+from ..errors import ConfigError
 
 EXIT_OK, EXIT_ERROR, EXIT_INTERRUPTED = 0, 1, 130
 
@@ -45,7 +45,7 @@ def cmd_play(args: argparse.Namespace, cfg: RigConfig) -> int:
         raise ConfigError("--wait", args.wait, "a time in [0, 600] s")
     if not args.bag.exists():
         raise ConfigError("BAG", str(args.bag), "an existing run directory, bag directory or .mcap file")
-    from .bag.reader import bag_time_range, resolve_bag
+    from ..bag.reader import bag_time_range, resolve_bag
 
     bag = resolve_bag(args.bag)
     span = bag_time_range(bag)

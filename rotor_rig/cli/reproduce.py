@@ -13,9 +13,9 @@ import json
 import os
 from pathlib import Path
 
-from .config import RigConfig, list_presets, load_config, preset_path
-from .errors import ConfigError
-from .output_paths import check_output_dir
+from ..config import RigConfig, list_presets, load_config, preset_path
+from ..errors import ConfigError
+from ..output_paths import check_output_dir
 
 
 def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
@@ -36,8 +36,8 @@ def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser)
 
 def run(args: argparse.Namespace, cfg: RigConfig) -> int:
     """Run the reproduction and print the counts."""
-    from .progress import ProgressBar
-    from .reproduce import ReproductionSettings, reproduce
+    from ..progress import ProgressBar
+    from ..reproduce import ReproductionSettings, reproduce
 
     if args.workers is not None and args.workers < 1:
         raise ConfigError("--workers", args.workers, "an integer >= 1")

@@ -19,9 +19,9 @@ import time
 from pathlib import Path
 from typing import Any
 
-from .config import RigConfig, load_config
-from .errors import ConfigError, RotorRigError
-from .scoring import SCORED, ConditionScore, score_run, summarise
+from ..config import RigConfig, load_config
+from ..errors import ConfigError, RotorRigError
+from ..scoring import SCORED, ConditionScore, score_run, summarise
 
 __all__ = ["add_parser", "score_dir", "score_one"]
 
@@ -49,8 +49,8 @@ def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser)
 
 
 def cmd_scenarios(args: argparse.Namespace, cfg: RigConfig) -> int:
-    from .output_paths import check_output_dir
-    from .scenarios import SCENARIOS, by_name
+    from ..output_paths import check_output_dir
+    from ..scenarios import SCENARIOS, by_name
 
     if args.list:
         for s in SCENARIOS:
@@ -119,7 +119,7 @@ def score_one(bag: Path, scenario_json: Path | None, *, config_file: Path | None
     """
     from nodes.bag_io import diagnose_recording, read_rig_bag
 
-    from .bag.rig import bag_config, read_machine
+    from ..bag.rig import bag_config, read_machine
 
     doc = _scenario_doc(scenario_json) if scenario_json is not None else None
     try:
@@ -162,7 +162,7 @@ def score_one(bag: Path, scenario_json: Path | None, *, config_file: Path | None
 
 def load_config_over(cfg: RigConfig, overrides: tuple[str, ...] | list[str]) -> RigConfig:
     """``cfg`` with ``--set`` strings applied in order."""
-    from .config import parse_override
+    from ..config import parse_override
 
     for text in overrides:
         cfg = cfg.with_overrides(dict([parse_override(text)]))

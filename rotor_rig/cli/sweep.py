@@ -15,17 +15,17 @@ import re
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from .config import RigConfig, validate_speed_rpm
-from .errors import ConfigError
-from .output_paths import check_output_dir
+from ..config import RigConfig, validate_speed_rpm
+from ..errors import ConfigError
+from ..output_paths import check_output_dir
 
 if TYPE_CHECKING:
-    from .sweeps import SweepSpec
+    from ..sweeps import SweepSpec
 
 
 def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
     """Register the ``sweep`` sub-command."""
-    from .sweeps import SWEEP_KINDS
+    from ..sweeps import SWEEP_KINDS
 
     p = sub.add_parser("sweep", parents=[common], help="bifurcation sweep (Poincaré, spectra, classes)")
     p.add_argument("kind", choices=list(SWEEP_KINDS), help="swept parameter")
@@ -79,10 +79,10 @@ def _check_run_size(cfg: RigConfig, spec: SweepSpec, local_workers: int | None) 
     holds ``POINTS_PER_REV`` samples per revolution, in each of ``local_workers`` processes at once (not
     checked on a Dask cluster, ``None``: its workers' memory is not this machine's).
     """
-    from .model import build_model
-    from .reduced_model import reduce_model
-    from .simulate import MAX_SOLVER_STEPS, available_memory_bytes, size_text
-    from .sweeps import POINTS_PER_REV
+    from ..model import build_model
+    from ..reduced_model import reduce_model
+    from ..simulate import MAX_SOLVER_STEPS, available_memory_bytes, size_text
+    from ..sweeps import POINTS_PER_REV
 
     spr = cfg.solver.steps_per_rev_min
     revs = {"--transient-revs": spec.transient_revs, "--chaos-revs": spec.chaos_revs}
@@ -122,11 +122,11 @@ def _show_values(text: str) -> list[float]:
 
 def run(args: argparse.Namespace, cfg: RigConfig) -> int:
     """Run the sweep, write its files, print the summary."""
-    from .progress import ProgressBar
-    from .sweep_io import save_sweep
-    from .sweep_plots import nearest, plot_bifurcation, plot_state
-    from .sweep_runner import check_scheduler_address, run_sweep
-    from .sweeps import SweepSpec, config_for
+    from ..progress import ProgressBar
+    from ..sweep_io import save_sweep
+    from ..sweep_plots import nearest, plot_bifurcation, plot_state
+    from ..sweep_runner import check_scheduler_address, run_sweep
+    from ..sweeps import SweepSpec, config_for
 
     if args.workers is not None and args.workers < 1:
         raise ConfigError("--workers", args.workers, "an integer >= 1")

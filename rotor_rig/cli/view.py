@@ -23,8 +23,8 @@ import tempfile
 import time
 from pathlib import Path
 
-from .config import RigConfig
-from .errors import ConfigError, RotorRigError
+from ..config import RigConfig
+from ..errors import ConfigError, RotorRigError
 
 EXIT_OK, EXIT_INTERRUPTED = 0, 130
 DEFAULT_PORT = 9090
@@ -63,7 +63,7 @@ def convert_bag(bag: Path, rrd: Path, cfg: RigConfig | None, *, diagnose: bool =
     from nodes import convert, topics
     from nodes.view_bridge import bag_span_s, feed, stream_rig_bag
 
-    from .view import RigViewLogger, ViewSettings, make_blueprint
+    from ..view import RigViewLogger, ViewSettings, make_blueprint
 
     t0 = time.perf_counter()
     span = bag_span_s(bag)
@@ -84,7 +84,7 @@ def convert_bag(bag: Path, rrd: Path, cfg: RigConfig | None, *, diagnose: bool =
     if diagnose:
         from nodes.diagnostics_node import EventTracker
 
-        from .diagnostics import Monitor, MonitorConfig
+        from ..diagnostics import Monitor, MonitorConfig
 
         monitor, tracker = Monitor(MonitorConfig.from_rig(cfg)), EventTracker()
     n_msgs = 0
@@ -133,9 +133,9 @@ def convert_bag(bag: Path, rrd: Path, cfg: RigConfig | None, *, diagnose: bool =
 
 
 def cmd_view(args: argparse.Namespace, cfg: RigConfig) -> int:
-    from .bag.reader import bag_topics, resolve_bag
-    from .bag.rig import bag_config
-    from .output_paths import check_output_file
+    from ..bag.reader import bag_topics, resolve_bag
+    from ..bag.rig import bag_config
+    from ..output_paths import check_output_file
 
     if not (0 <= args.port <= 65535):
         raise ConfigError("--port", args.port, "a TCP port in [0, 65535] (0: a free one)")
@@ -180,7 +180,7 @@ def _interrupt(signum, frame) -> None:  # noqa: ARG001
 
 def serve_web(rrd: Path, port: int) -> int:
     """Serve ``rrd`` in the web viewer on 127.0.0.1 until Ctrl-C (or the server exits)."""
-    from .view.web import free_port, start_web_viewer, stop, view_url
+    from ..view.web import free_port, start_web_viewer, stop, view_url
 
     web_port = port or free_port()
     grpc_port = free_port()

@@ -154,7 +154,7 @@ def test_live_rub_diagnosis_matches_the_offline_diagnosis_of_the_bag(ros_env, tm
                          env=ros_env, capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     offline = json.loads(out.stdout)
-    from rotor_rig.cli_diagnose import event_json
+    from rotor_rig.cli.diagnose import event_json
 
     live = [event_json(e) for e in rec.events]  # every field, value, detail and revolution included
     assert offline["events"] == live

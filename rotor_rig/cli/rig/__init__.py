@@ -1,7 +1,7 @@
 """``rotor-rig up | cmd | run``: the ROS 2 rig from the shell (the nodes of ``nodes/`` as processes).
 
 This module holds the parsers, the input checks, the ROS helpers the three share and ``up``; ``run`` is in
-`rotor_rig.cli_rig_run`, ``cmd`` in `rotor_rig.cli_rig_cmd`.
+`rotor_rig.cli.rig.run`, ``cmd`` in `rotor_rig.cli.rig.cmd`.
 
 ``up`` runs the rig (simulator, speed-command node and, unless ``--no-record``, the recorder) until Ctrl-C or
 a node dies; ``cmd`` sends one speed command or simulator service call to a running rig and prints its answer;
@@ -24,9 +24,9 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from .config import RigConfig
-from .errors import ConfigError, RotorRigError
-from .output_paths import check_output_dir, check_output_file
+from ...config import RigConfig
+from ...errors import ConfigError, RotorRigError
+from ...output_paths import check_output_dir, check_output_file
 
 # The main job: a run-up 1000 -> 8000 rpm at 500 rpm/s with a 10-s dwell at the reference point 5200 rpm.
 DEFAULT_RUN_PROFILE = "hold:1000:2,ramp:5200:500,hold:5200:10,ramp:8000:500,hold:8000:2"
@@ -157,7 +157,7 @@ def profile_text(arg: str) -> str:
     Text that names an existing file is read as one; other text holding ``:`` or ``,`` is segment text
     (checked by `check_profile`); anything else is refused here, naming ``--profile`` and what is wrong.
     """
-    from .speed_command import excerpt
+    from ...speed_command import excerpt
 
     if arg == "default":
         return DEFAULT_RUN_PROFILE
@@ -199,8 +199,8 @@ def _is_file(path: Path, arg: str) -> bool:
 def check_profile(text: str, cfg: RigConfig, start_rpm: float | None = None) -> float:
     """Check the profile as the speed node will (segments, the rig's speed and rate limits); return its
     duration (s)."""
-    from .speed import Hold, SpeedProfile
-    from .speed_command import SpeedCommand, SpeedCommander, SpeedLimits, excerpt, parse_profile
+    from ...speed import Hold, SpeedProfile
+    from ...speed_command import SpeedCommand, SpeedCommander, SpeedLimits, excerpt, parse_profile
 
     segments = parse_profile(text, "--profile")
     lim = SpeedLimits.from_config(cfg)
@@ -229,7 +229,7 @@ def write_profile(run_dir: Path, text: str) -> str:
 
 def _utc_run_dir(root: Path = Path("recordings")) -> Path:
     """``recordings/<YYYYmmddTHHMMSSZ>`` (UTC), with ``-2``, ``-3``... if two runs start in one second."""
-    from .cli import _new_run_dir
+    from .. import _new_run_dir
 
     return _new_run_dir(root, _dt.datetime.now(_dt.UTC).strftime("%Y%m%dT%H%M%SZ"))
 
@@ -352,13 +352,13 @@ class _Rig:
 
 
 def cmd_run(args: argparse.Namespace, cfg: RigConfig) -> int:
-    from .cli_rig_run import run
+    from .run import run
 
     return run(args, cfg)
 
 
 def cmd_cmd(args: argparse.Namespace, cfg: RigConfig) -> int:
-    from .cli_rig_cmd import run
+    from .cmd import run
 
     return run(args, cfg)
 
@@ -368,7 +368,7 @@ def cmd_cmd(args: argparse.Namespace, cfg: RigConfig) -> int:
 
 
 def cmd_up(args: argparse.Namespace, cfg: RigConfig) -> int:
-    from .speed_command import SpeedLimits
+    from ...speed_command import SpeedLimits
 
     rtf = _check_rtf(args.rtf)
     _check_domain(args.domain_id)
@@ -449,7 +449,7 @@ def cmd_up(args: argparse.Namespace, cfg: RigConfig) -> int:
 def _start_viewer(sup: Any, args: argparse.Namespace, common: dict[str, object]) -> str | None:
     """Start the viewer node (``--view``: serving the web viewer; ``--view-rrd``: into a file); return the
     web viewer's URL (None without ``--view``)."""
-    from .view.web import free_port, view_url
+    from ...view.web import free_port, view_url
 
     params: dict[str, object] = dict(common)
     url = None

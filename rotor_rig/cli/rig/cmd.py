@@ -10,7 +10,9 @@ import time
 from collections.abc import Callable
 from typing import Any
 
-from .cli_rig import (
+from ...config import RigConfig
+from ...errors import ConfigError, RotorRigError
+from . import (
     EXIT_DIVERGED,
     EXIT_INTERRUPTED,
     EXIT_OK,
@@ -21,8 +23,6 @@ from .cli_rig import (
     _domain_text,
     _ros_init,
 )
-from .config import RigConfig
-from .errors import ConfigError, RotorRigError
 
 # ----------------------------------------------------------------------------------------------------------
 # rotor-rig cmd

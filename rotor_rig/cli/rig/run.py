@@ -1,5 +1,5 @@
 """``rotor-rig run``: the main job on the ROS rig, a speed profile fast-forwarded, recorded, read back,
-diagnosed and summarised (the helpers it shares with ``up`` and ``cmd`` are in `rotor_rig.cli_rig`)."""
+diagnosed and summarised (the helpers it shares with ``up`` and ``cmd`` are in `rotor_rig.cli.rig`)."""
 
 from __future__ import annotations
 
@@ -12,8 +12,10 @@ import time
 from pathlib import Path
 from typing import Any
 
-from .bag.reader import committed_counts
-from .cli_rig import (
+from ...bag.reader import committed_counts
+from ...config import RigConfig
+from ...errors import RotorRigError
+from . import (
     CHUNK_S,
     DIAGNOSTICS,
     DRAIN_TIMEOUT_S,
@@ -40,8 +42,6 @@ from .cli_rig import (
     profile_text,
     write_profile,
 )
-from .config import RigConfig
-from .errors import RotorRigError
 
 # ----------------------------------------------------------------------------------------------------------
 # rotor-rig run
@@ -134,7 +134,7 @@ def _run_profile(rig: _Rig, bag_dir: Path, duration: float, rtf: float, timing: 
 
     from nodes import topics
 
-    from .progress import ProgressBar
+    from ...progress import ProgressBar
 
     node = rig.node
     recorded = [t.name for t in topics.RECORDED]
@@ -210,7 +210,7 @@ def _diagnose(bag_dir: Path, cfg: RigConfig) -> dict[str, Any]:
     over every recorded sample whatever the host's load."""
     from nodes.bag_io import diagnose_recording, read_rig_bag
 
-    from .cli_diagnose import report
+    from ..diagnose import report
 
     rec = read_rig_bag(bag_dir)
     revolutions = 0
@@ -290,7 +290,7 @@ def summarize_bag(bag_dir: Path) -> dict[str, Any]:
 
 
 def summary_lines(s: dict[str, Any]) -> list[str]:
-    from .speed_command import excerpt
+    from ...speed_command import excerpt
 
     def num(v: Any, fmt: str) -> str:
         return "-" if v is None else format(v, fmt)
