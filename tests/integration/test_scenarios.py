@@ -12,9 +12,9 @@ import pytest
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 
-from nodes.bag_io import RigRecording, diagnose_recording, read_rig_bag
 from nodes.scenario_writer import write_scenario
 from rotor_rig.probes import ProbeBlock
+from rotor_rig.recording import RigRecording, diagnose_recording, read_recording
 from rotor_rig.scenarios import by_name
 from rotor_rig.scoring import score_run
 
@@ -88,7 +88,7 @@ def test_truth_is_what_the_scenario_expects(scored):
 
 def test_rosbags_reads_what_our_reader_reads(scored):
     r = scored["missing_keyphasor_4500"]
-    ours = read_rig_bag(r["bag"])
+    ours = read_recording(r["bag"])
     theirs = r["rec"]
     assert len(ours.blocks) == len(theirs.blocks) == 500
     assert all(a.first_sample_index == b.first_sample_index and np.array_equal(a.data, b.data)

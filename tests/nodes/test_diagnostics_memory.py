@@ -16,12 +16,12 @@ import pytest
 pytest.importorskip("rclpy")
 pytest.importorskip("rotor_rig_msgs")
 
-from nodes.bag_io import monitor_config  # noqa: E402
 from nodes.diagnostics_node import LIVE_HISTORY  # noqa: E402
 from rotor_rig.arrays import readonly  # noqa: E402
 from rotor_rig.config import load_config  # noqa: E402
 from rotor_rig.diagnostics import Monitor  # noqa: E402
 from rotor_rig.probes import ProbeBlock  # noqa: E402
+from rotor_rig.recording import monitor_config  # noqa: E402
 
 FS, N = 25_600.0, 256  # the rig's rate and block
 RPM = 6000.0
