@@ -106,6 +106,30 @@ def default_probes(cfg: RigConfig) -> tuple[Probe, ...]:
                  for p in (Probe(f"{name}_x", node, 135.0), Probe(f"{name}_y", node, 45.0)))
 
 
+def probe_planes(names: Sequence[str]) -> tuple[tuple[str, int, int], ...]:
+    """The X/Y planes among channel names: ``(plane, ix, iy)`` for each ``<plane>_x`` that has a
+    ``<plane>_y``, in the order of the X channels.
+
+    >>> probe_planes(("disk2_x", "disk2_y", "brg1_y", "brg1_x", "lone_x"))
+    (('disk2', 0, 1), ('brg1', 3, 2))
+    """
+    names = tuple(names)
+    return tuple((n[:-2], i, names.index(n[:-2] + "_y")) for i, n in enumerate(names)
+                 if n.endswith("_x") and n[:-2] + "_y" in names)
+
+
+def reading_m(data: np.ndarray, units: str) -> np.ndarray:
+    """Probe readings as displacement towards the probe (m), whatever their unit: gap volts
+    (``units == "V"``) are converted back by ``d = (V + 10) / 7.87e3``; metres are returned as floats.
+
+    >>> np.round(reading_m(np.array([-10.0, -2.13]), "V") * 1e3, 9).tolist()  # mm
+    [0.0, 1.0]
+    """
+    if units == "V":
+        return (np.asarray(data, dtype=float) - GAP_VOLTS) / SENSITIVITY_V_PER_M
+    return np.asarray(data, dtype=float)
+
+
 def parse_probe(text: str) -> Probe:
     """A probe from ``"NAME:NODE:ANGLE_DEG"``, e.g. ``"disk2_x:8:135"``; ConfigError names a bad field."""
     fields = text.split(":")

@@ -1,6 +1,6 @@
 """Which probes form an X/Y plane, each plane's clearance, and the conversion of readings to micrometres.
 
-A plane is a pair of channels named ``<plane>_x`` and ``<plane>_y`` (`rotor_rig.probes.default_probes`).
+A plane is a pair of channels named ``<plane>_x`` and ``<plane>_y`` (`rotor_rig.probes.probe_planes`).
 The orbit is drawn in the rig frame (x horizontal, y up, µm) from the pair's readings by the 2×2 solve of
 `rotor_rig.diagnostics.centerline`; Rerun's 2-D views point y down, so drawn points are ``(x, -y)``.
 """
@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from rotor_rig.probes import GAP_VOLTS, SENSITIVITY_V_PER_M, ProbeBlock
+from rotor_rig.probes import ProbeBlock, probe_planes, reading_m
 
 __all__ = ["Plane", "ViewLayout", "UM"]
 
@@ -69,13 +69,7 @@ class ViewLayout:
         """Planes from the channel names of ``block``; the bearing clearance goes to planes named
         ``brg*``, the rub gap to ``rub_plane``."""
         planes = []
-        for i, name in enumerate(block.names):
-            if not name.endswith("_x"):
-                continue
-            base = name[:-2]
-            if f"{base}_y" not in block.names:
-                continue
-            j = block.names.index(f"{base}_y")
+        for base, i, j in probe_planes(block.names):
             ax, ay = np.radians(block.angles_deg[i]), np.radians(block.angles_deg[j])
             fwd = np.array([[np.cos(ax), np.sin(ax)], [np.cos(ay), np.sin(ay)]])  # (d_x, d_y) = fwd @ (x, y)
             if abs(np.linalg.det(fwd)) < 1e-6:
@@ -94,6 +88,4 @@ class ViewLayout:
 
     def metres(self, data: np.ndarray) -> np.ndarray:
         """Readings as displacement towards the probe (m) whatever the unit."""
-        if self.units == "V":
-            return (np.asarray(data, dtype=float) - GAP_VOLTS) / SENSITIVITY_V_PER_M
-        return np.asarray(data, dtype=float)
+        return reading_m(data, self.units)
