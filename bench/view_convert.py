@@ -11,7 +11,7 @@ there, down to 1000 rpm at 20 rpm/s, 20 s there: about 35 000 revolutions.
 
 Figures: the conversion's wall time (requirement < 30 s), the ``.rrd`` size over the bag size (< 10 %),
 and the conversion's wall time over a baseline measured in the same process on the same bag: one pass that
-only reads and deserializes every message the converter reads (`nodes.view_bridge.stream_rig_bag`).
+only reads and decodes every message the converter reads (`rotor_rig.recording.stream_recording`).
 
 Run: ``python -m bench view`` (``--quick``: 70 s of data; ``--keep DIR`` keeps the bag and the .rrd).
 """
@@ -89,28 +89,28 @@ def write_rig_bag(bag_dir: str | Path, profile: str = PROFILE, *, fs_hz: float =
                                tuple(float(p.angle_deg) for p in probes), tuple(p.node for p in probes), "m",
                                data, k0)
             t_end = (k0 + n_chunk) / fs_hz
-            put(topics.CLOCK, t_end, convert.clock_msg(t_end))
-            put(topics.PROBES, t_end, convert.probe_block_msg(block))
+            put(topics.CLOCK, t_end, convert.clock_to_msg(t_end))
+            put(topics.PROBES, t_end, convert.probe_block_to_msg(block))
             wrote["blocks"] += 1
             while 2 * np.pi * next_kp <= phi[-1]:  # keyphasor instants inside the chunk
                 t_kp = float(np.interp(2 * np.pi * next_kp, phi, t))
-                put(topics.KEYPHASOR, t_end, convert.keyphasor_msg(t_kp))
+                put(topics.KEYPHASOR, t_end, convert.keyphasor_to_msg(t_kp))
                 next_kp += 1
                 wrote["keyphasor"] += 1
             rpm = float(prof.omega(t_end) / RPM)
             put(topics.SPEED, t_end, _speed_msg(convert, t_end, rpm))
             if c % int(round(1 / chunk_s)) == 0:
-                put(topics.STATS, t_end, convert.sim_stats_msg(convert.time_msg(0), 5.0, 5.0, c + 1, 0, t_end,
-                                                               10 * c))
+                put(topics.STATS, t_end, convert.sim_stats_to_msg(convert.time_msg(0), 5.0, 5.0, c + 1, 0,
+                                                                  t_end, 10 * c))
             near = abs(rpm - CRITICAL_RPM) < 50.0  # one resonance event, on the way up
             if open_event is None and near and not done:
                 open_event = Event("resonance", "disk2", t_end, None, 1.0, next_kp - 1, CRITICAL_RPM,
                                    "1X peak with the phase lag through 90 deg: critical speed near 3000 rpm")
-                put(topics.EVENTS, t_end, convert.condition_event_msg(open_event, True))
+                put(topics.EVENTS, t_end, convert.condition_event_to_msg(open_event, True))
                 wrote["events"] += 1
             elif open_event is not None and not near:
                 cleared = replace(open_event, clear_s=t_end)
-                put(topics.EVENTS, t_end, convert.condition_event_msg(cleared, False))
+                put(topics.EVENTS, t_end, convert.condition_event_to_msg(cleared, False))
                 open_event, done = None, True
                 wrote["events"] += 1
     return {**wrote, "duration_s": n_chunks * chunk_s, "channels": len(probes)}
@@ -126,16 +126,16 @@ def _speed_msg(convert, t_s: float, rpm: float):
 
 
 def _baseline(bag: Path) -> tuple[float, int]:
-    from nodes.view_bridge import stream_rig_bag
+    from rotor_rig.recording import stream_recording
 
     w0 = time.perf_counter()
-    n = sum(1 for _ in stream_rig_bag(bag))
+    n = sum(1 for _ in stream_recording(bag))
     return time.perf_counter() - w0, n
 
 
 def run(quick: bool = False, keep: Path | None = None) -> dict:
-    from rotor_rig.cli.view import convert_bag
     from rotor_rig.config import load_config
+    from rotor_rig.view.recording import convert_recording
 
     work = Path(tempfile.mkdtemp(prefix="rotor-rig-bench-view-")) if keep is None else Path(keep)
     work.mkdir(parents=True, exist_ok=True)
@@ -148,7 +148,7 @@ def run(quick: bool = False, keep: Path | None = None) -> dict:
         gen_s = time.perf_counter() - w0
         bag_bytes = sum(f.stat().st_size for f in bag.glob("*.mcap"))
         base_s, n_msgs = _baseline(bag)
-        conv = convert_bag(bag, rrd, load_config())
+        conv = convert_recording(bag, rrd, load_config())
         wall = conv["wall_s"]
         out = {"data_s": info["duration_s"], "channels": info["channels"], "probe_blocks": info["blocks"],
                "revolutions": conv["revolutions"], "orbits": conv["orbits"],

@@ -1,4 +1,8 @@
-"""The one place that maps rotor_rig library dataclasses to and from rotor_rig_msgs (and standard types)."""
+"""The one place that maps rotor_rig library dataclasses to and from rotor_rig_msgs (and standard types).
+
+Each rig message has a pair ``<message>_to_msg(obj)`` / ``<message>_from_msg(msg)``; units are converted here
+(the library is SI, the messages carry rpm where their field names say so).
+"""
 
 from __future__ import annotations
 
@@ -24,11 +28,12 @@ from rotor_rig_msgs.msg import (
 from rotor_rig_msgs.msg import SpeedCommand as SpeedCommandMsg
 from sensor_msgs.msg import TimeReference
 
+from nodes import topics
 from rotor_rig import probes as lib_probes
+from rotor_rig import rig
 from rotor_rig.diagnostics import Event, Features
-from rotor_rig.solver.simulator import RubState
 from rotor_rig.speed import RPM
-from rotor_rig.speed_command import CommanderStatus, CommandResult
+from rotor_rig.speed_command import CommandResult
 from rotor_rig.speed_command import SpeedCommand as LibSpeedCommand
 
 FRAME = "rig"
@@ -54,11 +59,17 @@ def stamp_s(stamp: Time) -> float:
     return stamp_ns(stamp) / 1e9
 
 
-def clock_msg(t_s: float) -> Clock:
+def clock_to_msg(t_s: float) -> Clock:
+    """A simulation time (s) as /clock."""
     return Clock(clock=time_msg(s_to_ns(t_s)))
 
 
-def probe_block_msg(block: lib_probes.ProbeBlock) -> ProbeBlock:
+def clock_from_msg(msg: Clock) -> float:
+    """The simulation time (s) of a /clock message."""
+    return stamp_s(msg.clock)
+
+
+def probe_block_to_msg(block: lib_probes.ProbeBlock) -> ProbeBlock:
     """A library ProbeBlock as a message: channel-major data[c*n + k], stamp = first sample."""
     msg = ProbeBlock()
     msg.header.stamp = time_msg(block.t0_ns)
@@ -85,7 +96,8 @@ def probe_block_from_msg(msg: ProbeBlock) -> lib_probes.ProbeBlock:
                                  int(msg.first_sample_index))
 
 
-def keyphasor_msg(t_s: float) -> TimeReference:
+def keyphasor_to_msg(t_s: float) -> TimeReference:
+    """A keyphasor instant (s) as /rig/keyphasor (stamp and time_ref both at the instant)."""
     stamp = time_msg(s_to_ns(t_s))
     msg = TimeReference(time_ref=stamp, source="keyphasor")
     msg.header.stamp = stamp
@@ -97,38 +109,69 @@ def keyphasor_from_msg(msg: TimeReference) -> float:
     return stamp_s(msg.time_ref)
 
 
-def speed_state_msg(t_s: float, speed_rad_s: float, accel_rad_s2: float, phase_rad: float,
-                    status: CommanderStatus) -> SpeedState:
-    msg = SpeedState(speed_rpm=float(speed_rad_s / RPM), setpoint_rpm=float(status.setpoint_rpm),
-                     acceleration_rpm_per_s=float(accel_rad_s2 / RPM),
-                     phase_rad=float(math.fmod(phase_rad, 2 * math.pi)) % (2 * math.pi), mode=status.mode)
-    msg.header.stamp = time_msg(s_to_ns(t_s))
+def speed_state_to_msg(state: rig.SpeedState) -> SpeedState:
+    """A speed state as /rig/speed: rad/s to rpm, the phase wrapped to [0, 2π)."""
+    msg = SpeedState(speed_rpm=float(state.speed_rad_s / RPM), setpoint_rpm=float(state.setpoint_rad_s / RPM),
+                     acceleration_rpm_per_s=float(state.accel_rad_s2 / RPM),
+                     phase_rad=float(math.fmod(state.phase_rad, 2 * math.pi)) % (2 * math.pi),
+                     mode=state.mode,
+                     trajectory_sequence=int(state.trajectory_sequence),
+                     trajectory_applied_s=float(state.trajectory_applied_s))
+    msg.header.stamp = time_msg(s_to_ns(state.t_s))
     msg.header.frame_id = FRAME
     return msg
 
 
-def ground_truth_msg(t_s: float, rub_node: int, rub: RubState, bearing_nodes: tuple[int, ...],
-                     ecc: np.ndarray, bearing_xy: np.ndarray) -> GroundTruth:
-    """Rub: maxima over the chunk (in_contact if any sample touched); bearings: state at the chunk's end.
+def speed_state_from_msg(msg: SpeedState) -> rig.SpeedState:
+    """A /rig/speed message as the library's (rpm to rad/s; the phase as sent, wrapped)."""
+    return rig.SpeedState(t_s=stamp_s(msg.header.stamp), speed_rad_s=msg.speed_rpm * RPM,
+                          accel_rad_s2=msg.acceleration_rpm_per_s * RPM, phase_rad=float(msg.phase_rad),
+                          setpoint_rad_s=msg.setpoint_rpm * RPM, mode=msg.mode,
+                          trajectory_sequence=int(msg.trajectory_sequence),
+                          trajectory_applied_s=float(msg.trajectory_applied_s))
 
-    ``ecc`` has shape (n_samples, n_bearings), ``bearing_xy`` (n_bearings, 2) [m].
-    """
+
+def ground_truth_to_msg(truth: rig.GroundTruth) -> GroundTruth:
+    """Ground truth as /rig/ground_truth (rub maxima over the chunk, bearings at its end)."""
     msg = GroundTruth()
-    msg.header.stamp = time_msg(s_to_ns(t_s))
+    msg.header.stamp = time_msg(s_to_ns(truth.t_s))
     msg.header.frame_id = FRAME
-    if len(rub.in_contact):
-        msg.rub = [RubContact(node=int(rub_node), in_contact=bool(np.any(rub.in_contact)),
-                              normal_force_n=float(np.max(rub.normal_force_n)),
-                              penetration_m=float(np.max(rub.penetration_m)),
-                              friction_torque_nm=float(np.max(np.abs(rub.friction_torque_nm))))]
-    if len(ecc):
-        msg.bearings = [BearingState(node=int(n), eccentricity_ratio=float(ecc[-1, i]),
-                                     x_m=float(bearing_xy[i, 0]), y_m=float(bearing_xy[i, 1]))
-                        for i, n in enumerate(bearing_nodes)]
+    if truth.rub is not None:
+        r = truth.rub
+        msg.rub = [RubContact(node=int(r.node), in_contact=bool(r.in_contact),
+                              normal_force_n=float(r.normal_force_n), penetration_m=float(r.penetration_m),
+                              friction_torque_nm=float(r.friction_torque_nm))]
+    msg.bearings = [BearingState(node=int(b.node), eccentricity_ratio=float(b.eccentricity_ratio),
+                                 x_m=float(b.x_m), y_m=float(b.y_m)) for b in truth.bearings]
     return msg
 
 
-def sim_stats_msg(stamp: Time, rtf: float, target_rtf: float, chunks: int, late: int, sim_t_s: float,
+def ground_truth_from_msg(msg: GroundTruth) -> rig.GroundTruth:
+    """A /rig/ground_truth message as the library's (the first rub node; None without one)."""
+    rub = None
+    if len(msg.rub):
+        r = msg.rub[0]
+        rub = rig.RubContact(int(r.node), bool(r.in_contact), float(r.normal_force_n), float(r.penetration_m),
+                             float(r.friction_torque_nm))
+    bearings = tuple(rig.BearingState(int(b.node), float(b.eccentricity_ratio), float(b.x_m), float(b.y_m))
+                     for b in msg.bearings)
+    return rig.GroundTruth(stamp_s(msg.header.stamp), rub, bearings)
+
+
+def rig_outputs_to_msgs(out: rig.RigOutputs) -> list[tuple[topics.Topic, object]]:
+    """One chunk's outputs as (topic name, message), in publishing order: probes, keyphasor pulses, speed,
+    ground truth, /clock last (a chunk without samples: /clock only)."""
+    msgs: list[tuple[topics.Topic, object]] = []
+    if out.block is not None:
+        msgs.append((topics.PROBES, probe_block_to_msg(out.block)))
+        msgs += [(topics.KEYPHASOR, keyphasor_to_msg(float(t))) for t in out.keyphasor_s]
+        msgs.append((topics.SPEED, speed_state_to_msg(out.speed)))
+        msgs.append((topics.GROUND_TRUTH, ground_truth_to_msg(out.truth)))
+    msgs.append((topics.CLOCK, clock_to_msg(out.clock_s)))
+    return msgs
+
+
+def sim_stats_to_msg(stamp: Time, rtf: float, target_rtf: float, chunks: int, late: int, sim_t_s: float,
                   steps: int, late_trajectories: int = 0, paused: bool = False, error: str = "",
                   wall_stamp: Time | None = None, resets: int = 0) -> SimStats:
     """``stamp``: the simulation time of the report (its sim_t_s); ``wall_stamp``: the wall-clock time."""
@@ -150,7 +193,7 @@ def speed_command_from_msg(msg: SpeedCommandMsg, default_rate_rpm_per_s: float) 
                            profile=msg.profile, id=int(msg.id))
 
 
-def speed_status_msg(stamp: Time, result: CommandResult, answer_to: int = 0) -> SpeedStatus:
+def speed_status_to_msg(stamp: Time, result: CommandResult, answer_to: int = 0) -> SpeedStatus:
     """``answer_to``: the id of the command this status answers (0 for a change of the active command)."""
     a = result.active
     msg = SpeedStatus(command_id=int(answer_to), active_id=int(a.command_id), active_command=a.command,
@@ -160,21 +203,22 @@ def speed_status_msg(stamp: Time, result: CommandResult, answer_to: int = 0) -> 
     return msg
 
 
-def speed_trajectory_msg(t_issued_s: float, sequence: int, command_id: int, command: str, mode: str,
-                         mode_end_s: float, knots_t_s: list[float],
-                         knots_rpm: list[float]) -> SpeedTrajectory:
-    msg = SpeedTrajectory(sequence=int(sequence), command_id=int(command_id), command=command, mode=mode,
-                          mode_end_s=float(mode_end_s), start_s=float(knots_t_s[0]),
-                          t_s=array.array("d", knots_t_s), speed_rpm=array.array("d", knots_rpm))
-    msg.header.stamp = time_msg(s_to_ns(t_issued_s))
+def speed_trajectory_to_msg(traj: rig.SpeedTrajectory) -> SpeedTrajectory:
+    """A trajectory as /rig/speed_trajectory, stamped when it was issued."""
+    msg = SpeedTrajectory(sequence=int(traj.sequence), command_id=int(traj.command_id), command=traj.command,
+                          mode=traj.mode, mode_end_s=float(traj.mode_end_s), start_s=float(traj.knots_t_s[0]),
+                          t_s=array.array("d", traj.knots_t_s), speed_rpm=array.array("d", traj.knots_rpm))
+    msg.header.stamp = time_msg(s_to_ns(traj.t_issued_s))
     return msg
 
 
-def mode_at(traj: SpeedTrajectory, t_s: float, applied_s: float) -> str:
-    """The drive mode at ``t_s`` of a trajectory applied from ``applied_s`` (delayed if after its start)."""
-    if t_s < applied_s:
-        return "idle"  # not yet in force (the previous mode would do better, but it has ended by then)
-    return traj.mode if t_s < traj.mode_end_s + (applied_s - traj.start_s) else "idle"
+def speed_trajectory_from_msg(msg: SpeedTrajectory) -> rig.SpeedTrajectory:
+    """A /rig/speed_trajectory message as the library's (knots as sent, in rpm)."""
+    return rig.SpeedTrajectory(sequence=int(msg.sequence), knots_t_s=tuple(msg.t_s),
+                               knots_rpm=tuple(msg.speed_rpm), mode=msg.mode,
+                               mode_end_s=float(msg.mode_end_s),
+                               command_id=int(msg.command_id), command=msg.command,
+                               t_issued_s=stamp_s(msg.header.stamp))
 
 
 def _nan_if_none(v: float | None) -> float:
@@ -185,7 +229,7 @@ def _none_if_nan(v: float) -> float | None:
     return None if math.isnan(v) else float(v)
 
 
-def revolution_features_msg(f: Features) -> RevolutionFeatures:
+def revolution_features_to_msg(f: Features) -> RevolutionFeatures:
     """One revolution's `Features` as a message: parallel arrays per probe, per plane and per line."""
     msg = RevolutionFeatures(revolution=int(f.revolution), t_start_s=float(f.t_start_s),
                              t_end_s=float(f.t_end_s), speed_rpm=float(f.speed_rpm))
@@ -209,7 +253,7 @@ def revolution_features_msg(f: Features) -> RevolutionFeatures:
     return msg
 
 
-def condition_event_msg(e: Event, active: bool) -> ConditionEvent:
+def condition_event_to_msg(e: Event, active: bool) -> ConditionEvent:
     """An `Event` as published at its onset (``active``: clear_s NaN, stamp = onset) or at its clear
     (stamp = clear_s); None fields go out as NaN."""
     clear = math.nan if active or e.clear_s is None else float(e.clear_s)
@@ -221,7 +265,7 @@ def condition_event_msg(e: Event, active: bool) -> ConditionEvent:
     return msg
 
 
-def event_from_msg(msg: ConditionEvent) -> Event:
+def condition_event_from_msg(msg: ConditionEvent) -> Event:
     """A ConditionEvent message as the library's `Event` (NaN fields as None)."""
     return Event(msg.condition, msg.probe, float(msg.onset_s), _none_if_nan(msg.clear_s),
                  _none_if_nan(msg.order), int(msg.revolution), _none_if_nan(msg.value), msg.detail)
@@ -230,7 +274,7 @@ def event_from_msg(msg: ConditionEvent) -> Event:
 _LEVELS = {"OK": DiagnosticStatus.OK, "WARN": DiagnosticStatus.WARN, "ERROR": DiagnosticStatus.ERROR}
 
 
-def diagnostic_array_msg(t_s: float, status: dict[str, dict[str, dict]],
+def diagnostic_array_to_msg(t_s: float, status: dict[str, dict[str, dict]],
                          details: dict[tuple[str, str], str] | None = None,
                          prefix: str = "rotor_rig") -> DiagnosticArray:
     """`Monitor.status()` as a DiagnosticArray: one DiagnosticStatus per plane (or source) and condition,

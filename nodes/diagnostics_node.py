@@ -90,11 +90,11 @@ class DiagnosticsNode(Node):
         """Publish what one input produced: its revolutions' features, new events, the status when due."""
         self.t_data = max(self.t_data, t_s)
         for f in features:
-            self.pub[topics.FEATURES.name].publish(convert.revolution_features_msg(f))
+            self.pub[topics.FEATURES.name].publish(convert.revolution_features_to_msg(f))
             self.n_features += 1
         changed = self.tracker.update(self.monitor.events)
         for e, active in changed:
-            self.pub[topics.EVENTS.name].publish(convert.condition_event_msg(e, active))
+            self.pub[topics.EVENTS.name].publish(convert.condition_event_to_msg(e, active))
             self.n_events += 1
             where = (e.probe, e.condition)
             if active and e.active:
@@ -108,7 +108,7 @@ class DiagnosticsNode(Node):
             self.next_status_s = math.floor(self.t_data / self.period_s) * self.period_s + self.period_s
         if changed or self.t_data >= self.next_status_s:
             self.pub[topics.DIAGNOSTICS.name].publish(
-                convert.diagnostic_array_msg(self.t_data, self.monitor.status(), self.details))
+                convert.diagnostic_array_to_msg(self.t_data, self.monitor.status(), self.details))
             if self.t_data >= self.next_status_s:
                 self.next_status_s = (math.floor(self.t_data / self.period_s) + 1) * self.period_s
 

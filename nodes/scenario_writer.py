@@ -1,8 +1,8 @@
 """Write a diagnostics scenario (`rotor_rig.scenarios`) as a rig bag, offline.
 
-The scenario is simulated with the library as the simulator node runs it (10-ms chunks, `ProbeSetup.block`,
-keyphasor instants, ground truth from ``sim.contact`` and the eccentricity ratios), its messages are built by
-`nodes.convert` (so their bytes equal the rig's), serialised with rclpy and written with
+The scenario is simulated with the simulator node's own runner (`rotor_rig.rig.RigRunner`, 10-ms chunks, the
+outputs of `rotor_rig.rig.chunk_outputs`), its messages are built by `nodes.convert` (so their bytes equal the
+rig's), serialised with rclpy and written with
 `rotor_rig.bag.BagWriter` into ``OUT/<name>/bag/`` on the rig's topics with their QoS (`nodes.topics`):
 /clock, /rig/probes, /rig/keyphasor, /rig/speed, /rig/ground_truth and one /rig/speed_trajectory at t = 0 (the
 profile's knots). The log time of each message is its stamp, the simulation time it stands for, as the
@@ -21,15 +21,12 @@ import time
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 from rclpy.serialization import serialize_message
 
 from nodes import convert, topics
 from rotor_rig.bag import BagWriter
 from rotor_rig.bag.rig import CONFIG_RECORD, head_stamp_ns, machine_record
 from rotor_rig.scenarios import SCENARIOS, Scenario, TruthRecorder, by_name, run_scenario
-from rotor_rig.speed import RPM
-from rotor_rig.speed_command import CommanderStatus
 
 __all__ = ["write_scenario", "main"]
 
@@ -46,37 +43,22 @@ def write_scenario(sc: Scenario, out_dir: str | Path) -> dict[str, Any]:
     w0 = time.perf_counter()
     counts = dict.fromkeys((t.name for t in WRITTEN), 0)
     prof = sc.speed_profile()
-    mode = "hold" if len(prof.knots_t) <= 2 and np.ptp(prof.knots_omega) == 0 else "profile"
     machine = scenario_machine(sc, cfg)
     with BagWriter(out / "bag", metadata={CONFIG_RECORD: machine},
                    custom_data={f"{CONFIG_RECORD}.{k}": v for k, v in machine.items()}) as bag:
         ch = {t.name: bag.add_topic(t.name, t.type_name, t.bag_qos()) for t in WRITTEN}
 
-        def put(topic: topics.Topic, t_s: float, msg: Any) -> None:
-            del t_s  # when the node publishes it; the log time is the message's own stamp, as recorded live
+        def put(topic: topics.Topic, msg: Any) -> None:
+            # The log time is the message's own stamp, as the recorder logs the live rig.
             data = serialize_message(msg)
             bag.write(ch[topic.name], head_stamp_ns(data), data)
             counts[topic.name] += 1
 
-        traj = convert.speed_trajectory_msg(0.0, 1, 0, "profile", mode, prof.duration_s,
-                                            [float(t) for t in prof.knots_t],
-                                            [float(w / RPM) for w in prof.knots_omega])
-        put(topics.SPEED_TRAJECTORY, 0.0, traj)
-        put(topics.CLOCK, 0.0, convert.clock_msg(0.0))
-        for c in run_scenario(sc, truth):
-            t_pub = c.sim_t_s
-            put(topics.PROBES, t_pub, convert.probe_block_msg(c.block))
-            for t in c.keyphasor_s:
-                put(topics.KEYPHASOR, t_pub, convert.keyphasor_msg(float(t)))
-            m = mode if c.t_last_s < prof.duration_s else "idle"
-            status = CommanderStatus(c.t_last_s, c.setpoint_rpm, m, "profile", 0)
-            speed = convert.speed_state_msg(c.t_last_s, c.speed_rad_s, c.accel_rad_s2, c.phase_rad, status)
-            speed.trajectory_sequence = 1
-            speed.trajectory_applied_s = 0.0
-            put(topics.SPEED, t_pub, speed)
-            put(topics.GROUND_TRUTH, t_pub, convert.ground_truth_msg(
-                c.t_last_s, cfg.rub.node, c.rub, tuple(cfg.bearing.nodes), c.ecc, c.bearing_xy))
-            put(topics.CLOCK, t_pub, convert.clock_msg(c.sim_t_s))
+        put(topics.SPEED_TRAJECTORY, convert.speed_trajectory_to_msg(sc.trajectory()))
+        put(topics.CLOCK, convert.clock_to_msg(0.0))
+        for outputs in run_scenario(sc, truth):
+            for topic, msg in convert.rig_outputs_to_msgs(outputs):
+                put(topic, msg)
     wall = time.perf_counter() - w0
     doc = {"scenario": sc.to_dict(), "truth": truth.truth(), "messages": counts, "generation_wall_s": wall,
            "rtf": prof.duration_s / wall if wall > 0 else None}

@@ -1,89 +1,47 @@
-"""SimulatorNode: steps a `Simulator` in chunks paced to wall time and publishes the rig's measurements.
+"""SimulatorNode: publishes the chunks of a `rotor_rig.rig.RigRunner`, paced to wall time.
 
-The speed comes from the speed-command node as `SpeedTrajectory` messages: the node starts (and restarts
+The speed comes from the speed-command node as `SpeedTrajectory` messages: the runner starts (and restarts
 after /rig/reset) on an initial trajectory (start_s = 0) and splices each later one in at its start_s, or,
 when it arrives after the integrator passed start_s, from the first sample instant after the integrator's
-time (`Simulator.earliest_change_s`; counted in SimStats.late_trajectories). So the simulated speed
-depends on the trajectories alone, not on when they arrive.
-
-Model parameters are ROS parameters named ``section.key`` (e.g. ``rub.clearance``) with the preset's values
-as defaults; ``config_file`` and ``overrides`` (``section.key=value`` strings, as ``--set``) apply too, in the
-order config_file, parameters, overrides. They are validated at start (exit 2 with the reason) and fixed while
-running: /rig/reset rebuilds with new overrides. Only ``real_time_factor`` can be set live.
+time (counted in SimStats.late_trajectories). So the simulated speed depends on the trajectories alone, not
+on when they arrive. The node owns what is ROS or wall time: services, the pacing timer, publishing; its
+parameters are in `nodes.simulator_params` (model parameters fixed while running: /rig/reset rebuilds).
 """
 
 from __future__ import annotations
 
-import math
 import sys
 import time
-from collections import deque
 
-import numpy as np
-from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rotor_rig_msgs.srv import Reset, StepChunks
 from std_srvs.srv import Trigger
 
-from nodes import convert, topics
+from nodes import convert, simulator_params, topics
+from nodes.matching import writers_matched
 from nodes.spin import run_node
-from rotor_rig.config import RigConfig, config_to_dict, load_config, parse_override
-from rotor_rig.errors import ConfigError, RotorRigError
+from rotor_rig.errors import RotorRigError
 from rotor_rig.model import build_model
-from rotor_rig.probes import ProbeSetup, Runout, default_probes, keyphasor_times, parse_probe
 from rotor_rig.reduced_model import reduce_model
-from rotor_rig.solver.simulator import Simulator
-from rotor_rig.speed import RPM, SpeedProfile
-from rotor_rig.speed_command import CommanderStatus
+from rotor_rig.rig import RigRunner
+from rotor_rig.rig.pacing import Pacer
 
 MAX_CHUNKS_PER_TICK = 5  # catch-up limit, so a slow tick never starves the subscriptions
-LATE_TOLERANCE = 0.5  # chunk periods a publication may trail its due instant (timer wake-up jitter)
-TICKS_PER_CHUNK = 4  # timer wake-ups per chunk period: publication jitter <= a quarter period
 MAX_STEP_CHUNKS = 100_000  # /rig/step_chunks limit per call (1000 s of simulation at 10-ms chunks)
-START_PARAMS = ("config_file", "overrides", "chunk_s", "lookahead_chunks", "stats_period_s", "probes",
-                "await_subscribers", "stop_at_s",
-                "probe_noise_m",
-                "probe_runout_m", "probe_runout_phase_deg", "gap_voltage", "noise_seed", "start_paused")
 
 
 class SimulatorNode(Node):
     def __init__(self) -> None:
         super().__init__("rig_simulator")
-        self.config_file = self.declare_parameter("config_file", "").value or None
-        overrides = self.declare_parameter("overrides", Parameter.Type.STRING_ARRAY).value
-        self.base_overrides = list(overrides or [])
-        self.rtf = _check_rtf(self.declare_parameter("real_time_factor", 1.0).value)
-        self.chunk_s = float(self.declare_parameter("chunk_s", 0.01).value)
-        if not (math.isfinite(self.chunk_s) and 1e-4 <= self.chunk_s <= 1.0):
-            raise ConfigError("chunk_s", self.chunk_s, "a chunk length in [1e-4, 1] s")
-        # Chunks computed ahead of their publication: absorbs solver slow-downs (a rub onset can take several
-        # chunk periods to integrate) and pauses of the process. The speed node's lead_s must exceed
-        # (lookahead_chunks + 1) chunks, or commands are applied late.
-        self.lookahead = int(self.declare_parameter("lookahead_chunks", 10).value)
-        if not 1 <= self.lookahead <= 1000:
-            raise ConfigError("lookahead_chunks", self.lookahead, "an integer in [1, 1000]")
-        stats_period_s = float(self.declare_parameter("stats_period_s", 1.0).value)
-        if not (math.isfinite(stats_period_s) and stats_period_s > 0):
-            raise ConfigError("stats_period_s", stats_period_s, "a period > 0 s")
-        self.model_keys = self._declare_model_parameters()
-        self.cfg = self._config([])
-        self.setup = self._probe_setup(self.cfg)
+        self.settings, self.cfg, self.setup = simulator_params.declare(self)
+        self.pacer = Pacer(self.settings.chunk_s, self.settings.real_time_factor)
+        self.awaited = list(self.settings.await_subscribers)
         self.reduced = reduce_model(build_model(self.cfg))
-        self.paused = bool(self.declare_parameter("start_paused", False).value)
-        # Pause by itself once this much simulation time is published (0: run on): a scripted run ends exactly
-        # at its profile's end, whatever the pace.
-        self.stop_at_s = float(self.declare_parameter("stop_at_s", 0.0).value)
-        if not (math.isfinite(self.stop_at_s) and self.stop_at_s >= 0):
-            raise ConfigError("stop_at_s", self.stop_at_s, "a simulation time >= 0 s (0: no stop)")
-        # Nodes that must get everything from the first sample (a recorder, the diagnostics): nothing goes out
-        # before our writers have matched their readers. The graph showing their subscriptions is not
-        # enough: a writer matches a discovered reader a little later.
-        awaited = self.declare_parameter("await_subscribers", Parameter.Type.STRING_ARRAY).value
-        self.awaited = list(awaited or [])
+        self._paused = self.settings.start_paused  # the pacing timer does not exist yet: _restart arms it
         # After every declaration: the callback also vets declarations, and would refuse the start-only ones.
         self.add_on_set_parameters_callback(self._on_set_parameters)
-
         self.pub = {t.name: self.create_publisher(t.msgtype, t.name, t.qos) for t in
                     (topics.CLOCK, topics.PROBES, topics.KEYPHASOR, topics.SPEED, topics.GROUND_TRUTH,
                      topics.STATS)}
@@ -93,12 +51,10 @@ class SimulatorNode(Node):
         self.create_service(Trigger, "/rig/resume", self._on_resume)
         self.create_service(StepChunks, "/rig/step_chunks", self._on_step_chunks)
         self.create_service(Reset, "/rig/reset", self._on_reset)
-
         self.resets = 0  # /rig/reset calls served, reported in SimStats
-        self.timer = self.create_timer(_timer_period_ns(self.chunk_s, self.rtf) * 1e-9, self._tick,
-                                       autostart=False)
+        self.timer = self.create_timer(self.pacer.timer_period_ns() * 1e-9, self._tick, autostart=False)
         self._restart()
-        self.create_timer(stats_period_s, self._publish_stats)
+        self.create_timer(self.settings.stats_period_s, self._publish_stats)
 
     # -- the pacing timer ------------------------------------------------------------------------------------
     @property
@@ -112,341 +68,178 @@ class SimulatorNode(Node):
         self._arm()
 
     def _arm(self) -> None:
-        """Run the pacing timer only while there is work: paused, stopped or waiting for the initial
-        trajectory, a timer still firing every chunk_s/rtf/4 (at rtf 0 a period of 0: a busy loop) would burn
-        a core for nothing."""
-        timer = getattr(self, "timer", None)
-        if timer is None:
-            return  # before the timer exists (the start_paused parameter)
-        idle = self._paused or getattr(self, "sim", None) is None
-        if idle and not timer.is_canceled():
-            timer.cancel()
-        elif not idle and timer.is_canceled():
-            timer.reset()
-
-    # -- configuration ---------------------------------------------------------------------------------------
-    def _declare_model_parameters(self) -> dict[str, object]:
-        """Every configuration key as a parameter ``section.key``, default = the config file's or preset's."""
-        base = config_to_dict(load_config(self.config_file))
-        declared = {}
-        for section, values in base.items():
-            for key, default in values.items():
-                name = f"{section}.{key}"
-                desc = ParameterDescriptor(dynamic_typing=True, description=f"rig configuration {name}")
-                declared[name] = default
-                self.declare_parameter(name, default, desc)
-        return declared
-
-    def _config(self, reset_overrides: list[str]) -> RigConfig:
-        """The configuration: config_file, then parameters that differ from it, then the override strings."""
-        cfg = load_config(self.config_file)
-        changed = {}
-        for name, default in self.model_keys.items():
-            value = self.get_parameter(name).value
-            value = list(value) if isinstance(value, (list, tuple)) or hasattr(value, "tolist") else value
-            if value != default:
-                changed[name] = value
-        if changed:
-            cfg = cfg.with_overrides(changed)
-        overrides = [*self.base_overrides, *reset_overrides]
-        if overrides:
-            cfg = cfg.with_overrides(dict(parse_override(t) for t in overrides))
-        return cfg
-
-    def _probe_setup(self, cfg: RigConfig) -> ProbeSetup:
-        specs = self.declare_parameter("probes", Parameter.Type.STRING_ARRAY).value
-        probes = tuple(parse_probe(s) for s in specs) if specs else default_probes(cfg)
-        for p in probes:
-            if p.node > cfg.n_nodes:
-                raise ConfigError("probes", f"{p.name}:{p.node}", f"a node number in 1..{cfg.n_nodes}")
-        noise = float(self.declare_parameter("probe_noise_m", 0.0).value)
-        amps = list(self.declare_parameter("probe_runout_m", Parameter.Type.DOUBLE_ARRAY).value or [])
-        phases = self.declare_parameter("probe_runout_phase_deg", Parameter.Type.DOUBLE_ARRAY).value
-        phases = list(phases or [])
-        gap_voltage = bool(self.declare_parameter("gap_voltage", False).value)
-        seed = int(self.declare_parameter("noise_seed", 0).value)
-        runout = Runout(tuple(amps), tuple(phases)) if amps else None
-        if phases and not amps:
-            raise ConfigError("probe_runout_phase_deg", phases, "needs probe_runout_m (one amplitude each)")
-        return ProbeSetup(probes, noise, runout, gap_voltage, seed)
+        """Run the pacing timer only while there is work: idle, one firing every chunk_s/rtf/4 (at rtf 0 a
+        period of 0: a busy loop) would burn a core for nothing."""
+        idle = self._paused or not self.runner.started
+        if idle and not self.timer.is_canceled():
+            self.timer.cancel()
+        elif not idle and self.timer.is_canceled():
+            self.timer.reset()
 
     def _on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
-        for p in params:
+        """Only real_time_factor may change while running (`simulator_params.vet`); the pace restarts now."""
+        result = simulator_params.vet(params, self.settings.model_keys)
+        for p in params if result.successful else ():
             if p.name == "real_time_factor":
-                try:
-                    _check_rtf(p.value)
-                except ConfigError as e:
-                    return SetParametersResult(successful=False, reason=str(e))
-            elif p.name == "use_sim_time":
-                if p.value:
-                    return SetParametersResult(successful=False,
-                                               reason="use_sim_time: the simulator publishes /clock itself")
-            elif p.name in self.model_keys:
-                reason = (f"{p.name} is fixed while running: call /rig/reset with overrides "
-                          f"['{p.name}=<value>'] to rebuild the model")
-                return SetParametersResult(successful=False, reason=reason)
-            elif p.name in START_PARAMS:
-                return SetParametersResult(successful=False, reason=f"{p.name} is read at start only")
-        for p in params:
-            if p.name == "real_time_factor":
-                self._set_rtf(float(p.value))
-        return SetParametersResult(successful=True)
+                self.pacer.rtf = float(p.value)
+                self._anchor()
+                self.timer.timer_period_ns = self.pacer.timer_period_ns()
+                self.timer.reset()
+                self._arm()  # reset() re-armed it: cancel again if idle
+        return result
 
     # -- run state -------------------------------------------------------------------------------------------
     def _restart(self) -> None:
         """Back to t = 0, waiting for an initial trajectory; publishes /clock 0 so the speed node restarts."""
-        self.sim: Simulator | None = None
-        self.chunks = self.computed = self.late = self.late_traj = 0
-        self.error = ""  # why the run stopped, reported in SimStats
-        # Computed chunks not yet published: (index, messages, simulation time at the chunk's end).
-        self._ready: deque[tuple[int, list, float]] = deque()
-        self.t_published = 0.0
-        self._mode_msg, self._applied_s = None, 0.0  # the trajectory in force and when it took effect
+        st = self.settings
+        self.runner = RigRunner(self.reduced, self.setup, self.cfg, chunk_s=st.chunk_s,
+                                lookahead_chunks=st.lookahead_chunks, stop_at_s=st.stop_at_s)
+        self.late = 0  # chunks published late
         self._anchor()
         self._arm()
-        self.pub[topics.CLOCK.name].publish(convert.clock_msg(0.0))
+        self.pub[topics.CLOCK.name].publish(convert.clock_to_msg(0.0))
 
     def _anchor(self) -> None:
         """Restart the pacing from now: the next chunk to publish is due one chunk period from now."""
-        self._wall0 = time.monotonic()
-        self._chunk0 = self._ready[0][0] if self._ready else self.computed
-        self._stats_mark = (self._wall0, self.t_published)
-
-    def _set_rtf(self, rtf: float) -> None:
-        self.rtf = rtf
-        self._anchor()
-        self.timer.timer_period_ns = _timer_period_ns(self.chunk_s, rtf)
-        self.timer.reset()
-        self._arm()  # reset() re-armed it: cancel again if idle
+        self.pacer.anchor(time.monotonic(), self.runner.next_index, self.runner.t_published_s)
 
     def _on_trajectory(self, msg) -> None:
-        if self.sim is None:
-            if msg.start_s != 0.0:
+        traj, log = convert.speed_trajectory_from_msg(msg), self.get_logger()
+        if not self.runner.started:
+            if traj.start_s != 0.0:
                 return  # from before a reset: the speed node answers our /clock 0 with a new initial one
-            profile = SpeedProfile.from_knots(list(msg.t_s), np.asarray(msg.speed_rpm) * RPM)
             try:
-                self.sim = Simulator(self.reduced, profile)
-            except RotorRigError as e:
-                self.error = f"simulation stopped at t = 0.0000 s: initial trajectory rejected: {e}"
-                self.get_logger().error(self.error)
+                self.runner.start(traj)
+            except RotorRigError:
+                log.error(self.runner.error)
                 self._publish_stats()  # at once: a caller waiting on the start (rotor-rig cmd reset-sim)
                 return
-            self.error = ""
-            self._mode_msg, self._applied_s = msg, 0.0
             self._fill()
-            self._anchor()
-            self._arm()
-            self.get_logger().info(f"started on trajectory {msg.sequence} at {msg.speed_rpm[0]:g} rpm")
+            log.info(f"started on trajectory {traj.sequence} at {traj.knots_rpm[0]:g} rpm")
             return
-        # On time when its start is still ahead of the integrator; else from the first instant after it that
-        # keeps the run reproducible from the recorded applied time.
-        t_int = self.sim.integrator_t_s
-        t_apply = msg.start_s if msg.start_s > t_int else self.sim.earliest_change_s
-        if t_apply > msg.start_s:
-            self.late_traj += 1
-            late = t_apply - msg.start_s
-            self.get_logger().warning(f"trajectory {msg.sequence} arrived {late:.4f} s after "
-                                      f"its start {msg.start_s:.4f} s: applied from {t_apply:.4f} s")
-        try:
-            self.sim.update_profile(self.sim.profile.spliced(t_apply, list(msg.t_s), list(msg.speed_rpm)))
-        except (RotorRigError, ValueError) as e:
-            self.get_logger().error(f"trajectory {msg.sequence} rejected: {e}")
-            return
-        self._mode_msg, self._applied_s = msg, t_apply
+        splice = self.runner.splice(traj)
+        if splice.late_s:
+            log.warning(f"trajectory {traj.sequence} arrived {splice.late_s:.4f} s after "
+                        f"its start {traj.start_s:.4f} s: applied from {splice.applied_s:.4f} s")
+        if splice.rejected:
+            log.error(f"trajectory {traj.sequence} rejected: {splice.rejected}")
 
     def _tick(self) -> None:
-        """Publish each computed chunk when its time has come, and keep ``lookahead`` chunks computed ahead.
-
-        A chunk is published at the wall-clock instant its last sample stands for (as a DAQ delivers a
-        block once it is acquired), so the simulator computes ahead and a hiccup shorter than the
-        lookahead costs nothing. It is late when published more than LATE_TOLERANCE chunk periods after
-        that instant. At real_time_factor 0 each tick computes and publishes one chunk.
-        """
-        if self.paused or self.sim is None:
+        """Publish each computed chunk when it is due (`Pacer`), keep ``lookahead`` chunks computed ahead (a
+        hiccup shorter than that costs nothing); at real_time_factor 0 compute and publish one chunk."""
+        runner = self.runner
+        if self.paused or not runner.started:
             return
         if self.awaited:
-            if not self._subscribers_matched():
+            if not writers_matched(self, self.pub, self.awaited):
                 return
             self.get_logger().info(f"matched {', '.join(self.awaited)} on every topic: running")
             self.awaited = []
             self._anchor()
-        if self.rtf == 0:
-            if self._ready or self._compute_or_stop():
+        if self.pacer.rtf == 0:
+            if runner.ready or self._compute_or_stop():
                 self._publish_next(count_late=False)
             return
         for _ in range(2 * MAX_CHUNKS_PER_TICK):
             now = time.monotonic()
-            if self._ready and self._due(self._ready[0][0]) <= now:
+            if runner.ready and self.pacer.due_s(runner.next_index) <= now:
                 self._publish_next(count_late=True, now=now)
-            elif len(self._ready) < self.lookahead and not self._at_stop():
+            elif runner.wants_chunk():
                 if not self._compute_or_stop():
                     return
             else:
-                if not self._ready:
+                if not runner.ready:
                     self._compute_or_stop()  # at stop_at_s with everything published: pause
                 return
 
-    def _subscribers_matched(self) -> bool:
-        """Every awaited node subscribes to some of our topics, and our writers have matched every
-        subscription the graph shows (a node announces its endpoints together, in one discovery burst)."""
-        seen: set[str] = set()
-        for name, pub in self.pub.items():
-            infos = self.get_subscriptions_info_by_topic(name)
-            seen |= {i.node_name for i in infos}
-            if pub.get_subscription_count() < len(infos):
-                return False
-        return set(self.awaited) <= seen
-
     def _fill(self) -> None:
-        """Compute the lookahead before the pacing starts, so the first chunks (the JIT-compiled solver's
+        """Compute the lookahead, then start the pacing from now: the first chunks (the JIT-compiled solver's
         first calls among them) are not late."""
-        while len(self._ready) < self.lookahead and not self.error and self._compute_or_stop():
+        runner = self.runner
+        while runner.ready < runner.lookahead_chunks and not runner.error and self._compute_or_stop():
             pass
-
-    def _due(self, k: int) -> float:
-        """Wall time at which chunk k is due: when its last sample's time has come."""
-        return self._wall0 + (k - self._chunk0 + 1) * self.chunk_s / self.rtf
+        self._anchor()
+        self._arm()
 
     def _publish_next(self, count_late: bool, now: float = 0.0) -> None:
-        k, messages, self.t_published = self._ready.popleft()
-        for pub, msg in messages:
-            pub.publish(msg)
-        self.chunks += 1
-        if count_late and now - self._due(k) > LATE_TOLERANCE * self.chunk_s / self.rtf:
+        k, outputs = self.runner.pop()
+        for topic, msg in convert.rig_outputs_to_msgs(outputs):
+            self.pub[topic.name].publish(msg)
+        if count_late and self.pacer.is_late(k, now):
             self.late += 1
 
-    def _at_stop(self) -> bool:
-        """Whether the next chunk would pass stop_at_s (a chunk ending within 1 ns of it is the last)."""
-        return self.stop_at_s > 0 and self.sim.t_s >= self.stop_at_s - 1e-9
-
     def _compute_or_stop(self) -> bool:
-        if self._at_stop():
-            if not self._ready and not self.paused:
-                self.paused = True
-                self.get_logger().info(f"reached stop_at_s = {self.stop_at_s:g} s: paused")
-            return False
         try:
-            messages = self._compute()
-            self._ready.append((self.computed, messages, self.sim.t_s))
-            self.computed += 1
-            return True
-        except RotorRigError as e:
-            # A diverged or invalid run stops here; the node stays up (paused) so its last outputs and
-            # services remain available, and the supervisor sees the error in the log.
-            self.error = f"simulation stopped at t = {self.sim.t_s:.4f} s: {e}"
-            self.get_logger().error(self.error)
+            if self.runner.compute():
+                return True
+        except RotorRigError:
+            # A diverged run stops here, the node stays up (paused): its outputs and services remain.
+            self.get_logger().error(self.runner.error)
             self.paused = True
             self._publish_stats()  # at once, not at the next stats period: supervisors report it
             return False
-
-    def _compute(self) -> list:
-        """Advance one chunk; its messages, in publishing order (/clock last)."""
-        sim = self.sim
-        chunk = sim.advance(self.chunk_s)
-        if len(chunk.t_s) == 0:
-            return [(self.pub[topics.CLOCK.name], convert.clock_msg(sim.t_s))]
-        out = [(self.pub[topics.PROBES.name], convert.probe_block_msg(self.setup.block(sim, chunk)))]
-        out += [(self.pub[topics.KEYPHASOR.name], convert.keyphasor_msg(float(t)))
-                for t in keyphasor_times(chunk)]
-        t_last = float(chunk.t_s[-1])
-        w = chunk.speed_rad_s
-        accel = (w[-1] - w[-2]) * chunk.fs_hz if len(w) > 1 else 0.0
-        traj = self._mode_msg
-        mode = convert.mode_at(traj, t_last, self._applied_s) if traj is not None else "idle"
-        status = CommanderStatus(t_last, float(sim.profile.omega(t_last) / RPM), mode, "", 0)
-        speed = convert.speed_state_msg(t_last, w[-1], accel, chunk.phase_rad[-1], status)
-        speed.trajectory_sequence = traj.sequence if traj is not None else 0
-        speed.trajectory_applied_s = self._applied_s
-        out.append((self.pub[topics.SPEED.name], speed))
-        bxy = [[float(a[-1]) for a in sim.node_xy(chunk, n)] for n in self.cfg.bearing.nodes]
-        out.append((self.pub[topics.GROUND_TRUTH.name], convert.ground_truth_msg(
-            t_last, self.cfg.rub.node, sim.contact(chunk), tuple(self.cfg.bearing.nodes),
-            sim.eccentricity_ratios(chunk), np.asarray(bxy))))
-        out.append((self.pub[topics.CLOCK.name], convert.clock_msg(sim.t_s)))
-        return out
+        if not self.runner.ready and not self.paused:  # at stop_at_s with everything published
+            self.paused = True
+            self.get_logger().info(f"reached stop_at_s = {self.runner.stop_at_s:g} s: paused")
+        return False
 
     # -- services --------------------------------------------------------------------------------------------
     def _on_pause(self, request, response):
-        response.success, response.message = True, "paused" if not self.paused else "already paused"
-        self.paused = True
-        return response
+        was, self.paused = self.paused, True
+        return _answer(response, True, "already paused" if was else "paused")
 
     def _on_resume(self, request, response):
-        if self.error:
-            response.success, response.message = False, f"{self.error}; call /rig/reset"
-            return response
-        if self.sim is None:
-            self.paused = False
-            response.success, response.message = True, "resumed; waiting for the initial speed trajectory"
-            return response
-        was = self.paused
-        self.paused = False
+        if self.runner.error:
+            return _answer(response, False, f"{self.runner.error}; call /rig/reset")
+        was, self.paused = self.paused, False
+        if not self.runner.started:
+            return _answer(response, True, "resumed; waiting for the initial speed trajectory")
         self._fill()
-        self._anchor()
-        response.success = True
-        response.message = f"resumed at t = {self.t_published:.4f} s" if was else "not paused"
-        return response
+        t = self.runner.t_published_s
+        return _answer(response, True, f"resumed at t = {t:.4f} s" if was else "not paused")
 
     def _on_step_chunks(self, request, response):
         n = int(request.count)
         if not self.paused:
-            response.success, response.message = False, "not paused: call /rig/pause first"
-        elif self.sim is None:
-            response.success, response.message = False, "no speed trajectory yet (is the speed node running?)"
-        elif not 1 <= n <= MAX_STEP_CHUNKS:
-            response.success, response.message = False, f"count = {n}: in 1..{MAX_STEP_CHUNKS}"
-        else:
-            for i in range(n):  # chunks computed ahead before the pause go first
-                if not self._ready and not self._compute_or_stop():
-                    response.success = False
-                    why = self.error or f"stop_at_s = {self.stop_at_s:g} s reached"
-                    response.message = f"stopped after {i} of {n} chunks: {why}"
-                    return response
-                self._publish_next(count_late=False)
-            response.success, response.message = True, f"stepped {n} chunks to t = {self.t_published:.4f} s"
-        return response
+            return _answer(response, False, "not paused: call /rig/pause first")
+        if not self.runner.started:
+            return _answer(response, False, "no speed trajectory yet (is the speed node running?)")
+        if not 1 <= n <= MAX_STEP_CHUNKS:
+            return _answer(response, False, f"count = {n}: in 1..{MAX_STEP_CHUNKS}")
+        for i in range(n):  # chunks computed ahead before the pause go first
+            if not self.runner.ready and not self._compute_or_stop():
+                why = self.runner.error or f"stop_at_s = {self.runner.stop_at_s:g} s reached"
+                return _answer(response, False, f"stopped after {i} of {n} chunks: {why}")
+            self._publish_next(count_late=False)
+        return _answer(response, True, f"stepped {n} chunks to t = {self.runner.t_published_s:.4f} s")
 
     def _on_reset(self, request, response):
         try:
-            cfg = self._config(list(request.overrides))
+            cfg = self.settings.config(self, list(request.overrides))
             reduced = reduce_model(build_model(cfg))
         except RotorRigError as e:
-            response.success, response.message = False, str(e)
-            return response
-        self.cfg, self.reduced = cfg, reduced
-        self.resets += 1
+            return _answer(response, False, str(e))
+        self.cfg, self.reduced, self.resets = cfg, reduced, self.resets + 1
         self._restart()
         self._publish_stats()  # the first report of the new run: SimStats.resets tells callers it is done
-        response.success = True
-        response.message = f"reset with {list(request.overrides)}; waiting for the initial trajectory"
-        self.get_logger().info(response.message)
-        return response
+        text = f"reset with {list(request.overrides)}; waiting for the initial trajectory"
+        self.get_logger().info(text)
+        return _answer(response, True, text)
 
     def _publish_stats(self) -> None:
-        now, t_sim = time.monotonic(), self.t_published
-        wall0, sim0 = self._stats_mark
-        self._stats_mark = (now, t_sim)
-        rtf = (t_sim - sim0) / (now - wall0) if now > wall0 else 0.0
-        # Stamped with the simulation time it reports, like every other rig topic; the wall time is a field.
-        msg = convert.sim_stats_msg(convert.time_msg(convert.s_to_ns(t_sim)), rtf, self.rtf, self.chunks,
-                                    self.late, t_sim, self.sim.stats.steps if self.sim else 0, self.late_traj,
-                                    self.paused or self.sim is None or bool(self.awaited), self.error,
-                                    wall_stamp=self.get_clock().now().to_msg(), resets=self.resets)
-        self.pub[topics.STATS.name].publish(msg)
+        """SimStats stamped with the simulation time it reports, as every rig topic; wall time a field."""
+        runner, t_sim = self.runner, self.runner.t_published_s
+        self.pub[topics.STATS.name].publish(convert.sim_stats_to_msg(
+            convert.time_msg(convert.s_to_ns(t_sim)), self.pacer.measured_rtf(time.monotonic(), t_sim),
+            self.pacer.rtf, runner.published, self.late, t_sim, runner.solver_steps, runner.late_trajectories,
+            self.paused or not runner.started or bool(self.awaited), runner.error,
+            wall_stamp=self.get_clock().now().to_msg(), resets=self.resets))
 
 
-def _timer_period_ns(chunk_s: float, rtf: float) -> int:
-    return int(chunk_s / rtf / TICKS_PER_CHUNK * 1e9) if rtf > 0 else 0
-
-
-def _check_rtf(value: object) -> float:
-    try:
-        rtf = float(value)
-    except (TypeError, ValueError):
-        rtf = math.nan
-    if not (math.isfinite(rtf) and 0 <= rtf <= 1000):
-        raise ConfigError("real_time_factor", value, "a pace in [0, 1000] (0: as fast as possible)")
-    return rtf
+def _answer(response, success: bool, message: str):
+    """A service response with its outcome and one line saying what happened."""
+    response.success, response.message = success, message
+    return response
 
 
 def main(args: list[str] | None = None) -> int:

@@ -22,6 +22,7 @@ from nodes import convert, topics
 from nodes.spin import run_node
 from rotor_rig.config import load_config
 from rotor_rig.errors import ConfigError
+from rotor_rig.rig import SpeedTrajectory
 from rotor_rig.speed import Hold
 from rotor_rig.speed_command import (
     CommandResult,
@@ -98,7 +99,7 @@ class SpeedCommandNode(Node):
         self._status(CommandResult(True, "", self.commander.status(0.0)))
 
     def _on_clock(self, msg) -> None:
-        t = convert.stamp_s(msg.clock)
+        t = convert.clock_from_msg(msg)
         if t < self.t_clock:
             self.get_logger().info(f"/clock went back from {self.t_clock:.3f} s to {t:.3f} s: restarting")
             self._start()
@@ -120,12 +121,14 @@ class SpeedCommandNode(Node):
         self.sequence += 1
         knots_t, knots_rpm = self.commander.knots_from(t_apply)
         mode, mode_end_s = self.commander.mode_until(t_apply)
-        self.pub_traj.publish(convert.speed_trajectory_msg(
-            self.t_clock, self.sequence, command_id, command, mode, mode_end_s, knots_t, knots_rpm))
+        traj = SpeedTrajectory(self.sequence, tuple(knots_t), tuple(knots_rpm), mode, mode_end_s, command_id,
+                               command, self.t_clock)
+        self.pub_traj.publish(convert.speed_trajectory_to_msg(traj))
 
     def _status(self, result: CommandResult, answer_to: int = 0) -> None:
         self._active = (result.active.command_id, result.active.mode)
-        self.pub_status.publish(convert.speed_status_msg(self.get_clock().now().to_msg(), result, answer_to))
+        stamp = self.get_clock().now().to_msg()
+        self.pub_status.publish(convert.speed_status_to_msg(stamp, result, answer_to))
 
 
 def main(args: list[str] | None = None) -> int:

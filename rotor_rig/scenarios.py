@@ -2,9 +2,9 @@
 
 A `Scenario` names a model configuration (overrides of the shipped preset), a speed profile, the
 instrumentation (`ProbeSetup`: noise, runout, seed, probes) and injected faults (keyphasor pulses not
-delivered). `run_scenario` steps a `Simulator` on the profile in 10-ms chunks, as the simulator node does,
-and yields per chunk what the node publishes (probe block, keyphasor instants, speed, ground truth) as
-library objects; `nodes/scenario_writer.py` turns them into the rig's messages and a bag.
+delivered). `run_scenario` runs it with the simulator node's `RigRunner` in 10-ms chunks and yields per chunk
+what the node publishes (`RigOutputs`: probe block, keyphasor instants, speed, ground truth);
+`nodes/scenario_writer.py` turns them into the rig's messages and a bag.
 
 `TruthRecorder` keeps, next to the published ground truth, what only the simulation knows: the noise-free
 orbits of the four measurement planes on a shaft-phase grid, from which `TruthRecorder.truth` measures the
@@ -15,19 +15,20 @@ are used). Everything here is ROS-free.
 from __future__ import annotations
 
 from collections.abc import Iterator
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from typing import Any
 
 import numpy as np
 
 from .config import RigConfig, load_config
 from .model import build_model
-from .probes import ProbeBlock, ProbeSetup, Runout, default_probes, keyphasor_times, parse_probe
+from .probes import ProbeSetup, Runout, default_probes, parse_probe
 from .reduced_model import reduce_model
-from .solver.simulator import RubState, Simulator
+from .rig import RigOutputs, RigRunner, SpeedTrajectory
+from .solver.simulator import Chunk, Simulator
 from .speed import RPM, SpeedProfile
 
-__all__ = ["SCENARIOS", "ChunkOut", "Scenario", "TruthRecorder", "by_name", "run_scenario"]
+__all__ = ["SCENARIOS", "Scenario", "TruthRecorder", "by_name", "run_scenario"]
 
 CHUNK_S = 0.01
 PPR = 64  # phase-grid points per revolution of the truth orbit
@@ -97,6 +98,14 @@ class Scenario:
     def speed_profile(self) -> SpeedProfile:
         return SpeedProfile.parse(self.profile)
 
+    def trajectory(self) -> SpeedTrajectory:
+        """The profile as the run's one trajectory (sequence 1 from t = 0; mode ``hold`` for one speed)."""
+        prof = self.speed_profile()
+        mode = "hold" if len(prof.knots_t) <= 2 and np.ptp(prof.knots_omega) == 0 else "profile"
+        return SpeedTrajectory(sequence=1, knots_t_s=tuple(float(t) for t in prof.knots_t),
+                               knots_rpm=tuple(float(w / RPM) for w in prof.knots_omega), mode=mode,
+                               mode_end_s=prof.duration_s, command="profile")
+
     def probe_setup(self, cfg: RigConfig) -> ProbeSetup:
         probes = tuple(parse_probe(s) for s in self.probes) if self.probes else default_probes(cfg)
         runout = Runout(tuple(self.runout_m), tuple(self.runout_phase_deg)) if self.runout_m else None
@@ -153,56 +162,27 @@ def by_name(name: str) -> Scenario:
     raise KeyError(f"no scenario {name!r}; known: {', '.join(s.name for s in SCENARIOS)}")
 
 
-@dataclass(frozen=True)
-class ChunkOut:
-    """What the simulator node publishes for one chunk, as library objects."""
-
-    sim_t_s: float  # simulation time at the chunk's end (the /clock value)
-    t_last_s: float  # time of the chunk's last sample (stamp of speed and ground truth)
-    block: ProbeBlock
-    keyphasor_s: np.ndarray  # delivered pulses
-    dropped_keyphasor_s: np.ndarray
-    speed_rad_s: float
-    accel_rad_s2: float
-    phase_rad: float
-    setpoint_rpm: float
-    rub: RubState
-    ecc: np.ndarray  # (n_samples, n_bearings)
-    bearing_xy: np.ndarray  # (n_bearings, 2) at the chunk's end
-
-
-def run_scenario(sc: Scenario, truth: TruthRecorder | None = None) -> Iterator[ChunkOut]:
-    """Simulate ``sc`` chunk by chunk as the simulator node does (the node's `_compute`)."""
+def run_scenario(sc: Scenario, truth: TruthRecorder | None = None) -> Iterator[RigOutputs]:
+    """Simulate ``sc`` chunk by chunk as the simulator node does (`RigRunner`, `chunk_outputs`); the keyphasor
+    pulses of ``sc.drop_keyphasor`` are left out (``truth`` records them)."""
     cfg = sc.config()
-    setup = sc.probe_setup(cfg)
     profile = sc.speed_profile()
-    sim = Simulator(reduce_model(build_model(cfg)), profile)
-    end = profile.duration_s
+    runner = RigRunner(reduce_model(build_model(cfg)), sc.probe_setup(cfg), cfg, chunk_s=CHUNK_S,
+                       lookahead_chunks=1)
+    runner.start(sc.trajectory(), profile)  # the parsed profile itself: its knots are exact in rad/s
     drops = set(sc.drop_keyphasor)
     n_kp = 0
-    n_chunks = int(round(end / CHUNK_S))
-    for _ in range(n_chunks):
-        chunk = sim.advance(CHUNK_S)
-        if len(chunk.t_s) == 0:
+    for _ in range(int(round(profile.duration_s / CHUNK_S))):
+        runner.compute()
+        _, out = runner.pop()
+        if out.block is None:
             continue
-        kp = keyphasor_times(chunk)
-        idx = n_kp + np.arange(len(kp))
+        kp = out.keyphasor_s
+        keep = np.array([i not in drops for i in n_kp + np.arange(len(kp))], dtype=bool)
         n_kp += len(kp)
-        keep = np.array([i not in drops for i in idx], dtype=bool)
-        w = chunk.speed_rad_s
-        t_last = float(chunk.t_s[-1])
-        bxy = np.array([[float(a[-1]) for a in sim.node_xy(chunk, n)] for n in cfg.bearing.nodes])
-        rub = sim.contact(chunk)
-        out = ChunkOut(
-            sim_t_s=float(sim.t_s), t_last_s=t_last, block=setup.block(sim, chunk),
-            keyphasor_s=np.asarray(kp[keep]), dropped_keyphasor_s=np.asarray(kp[~keep]),
-            speed_rad_s=float(w[-1]),
-            accel_rad_s2=float((w[-1] - w[-2]) * chunk.fs_hz) if len(w) > 1 else 0.0,
-            phase_rad=float(chunk.phase_rad[-1]), setpoint_rpm=float(profile.omega(t_last) / RPM), rub=rub,
-            ecc=sim.eccentricity_ratios(chunk), bearing_xy=bxy)
         if truth is not None:
-            truth.add(sim, chunk, out)
-        yield out
+            truth.add(runner.sim, runner.last_chunk, np.asarray(kp[~keep]))
+        yield replace(out, keyphasor_s=np.asarray(kp[keep]))
 
 
 class TruthRecorder:
@@ -224,14 +204,15 @@ class TruthRecorder:
         self.dropped: list[float] = []
         self._grid_cache: tuple | None = None
 
-    def add(self, sim: Simulator, chunk: Any, out: ChunkOut) -> None:
+    def add(self, sim: Simulator, chunk: Chunk, dropped_keyphasor_s: np.ndarray) -> None:
+        """Record ``chunk``, just computed by ``sim``, and the keyphasor pulses left out of it (s)."""
         for k, node in self.planes.items():
             x, y = sim.node_xy(chunk, node)
             self._xy[k].append(np.asarray(x) + 1j * np.asarray(y))
         self._ph.append(np.asarray(chunk.phase_rad, dtype=float))
         self._t.append(np.asarray(chunk.t_s, dtype=float))
-        c = np.asarray(out.rub.in_contact, dtype=bool)
-        self.chunk_t.append(out.t_last_s)
+        c = np.asarray(sim.contact(chunk).in_contact, dtype=bool)
+        self.chunk_t.append(float(chunk.t_s[-1]))
         self.chunk_contact.append(bool(c.any()))
         rev = np.floor(np.asarray(chunk.phase_rad) / (2 * np.pi)).astype(int)
         for r in np.unique(rev):
@@ -239,7 +220,7 @@ class TruthRecorder:
             acc = self._rev_contact.setdefault(int(r), [0, 0])
             acc[0] += int(c[m].sum())
             acc[1] += int(m.sum())
-        self.dropped.extend(float(t) for t in out.dropped_keyphasor_s)
+        self.dropped.extend(float(t) for t in dropped_keyphasor_s)
         self._grid_cache = None
 
     # -- the measured truth ----------------------------------------------------------------------------

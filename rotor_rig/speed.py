@@ -136,14 +136,15 @@ class SpeedProfile:
         out = kp[i] + kw[i] * s + 0.5 * acc * s * s
         return out if np.ndim(t) else float(out[0])
 
-    def spliced(self, t_apply_s: float, knots_t: Sequence[float], knots_rpm: Sequence[float]) -> SpeedProfile:
+    def spliced(self, t_apply_s: float, knots_t: Sequence[float],
+                knots_omega: Sequence[float]) -> SpeedProfile:
         """This profile up to ``t_apply_s``, then a new trajectory (a live speed command).
 
-        The new trajectory (knot times in s, speeds in rpm) was planned to start at ``knots_t[0]``. Applied
-        on time (``t_apply_s == knots_t[0]``) the result is exactly it from there on. Applied late (the
-        simulator had already passed ``knots_t[0]``), it runs delayed by ``t_apply_s - knots_t[0]``. Either
-        way the speed at ``t_apply_s`` stays this profile's, so there is no speed step, and the knots before
-        it keep their exact phases.
+        The new trajectory (knot times in s, speeds in rad/s as in `from_knots`) was planned to start at
+        ``knots_t[0]``. Applied on time (``t_apply_s == knots_t[0]``) the result is exactly it from there on.
+        Applied late (the simulator had already passed ``knots_t[0]``), it runs delayed by
+        ``t_apply_s - knots_t[0]``. Either way the speed at ``t_apply_s`` stays this profile's, so there is
+        no speed step, and the knots before it keep their exact phases.
 
         Raises
         ------
@@ -151,8 +152,8 @@ class SpeedProfile:
             If ``t_apply_s`` is before the new trajectory's start or the knots are not increasing.
         """
         kt = np.asarray(knots_t, dtype=float)
-        kr = np.asarray(knots_rpm, dtype=float)
-        if kt.ndim != 1 or kt.shape != kr.shape or len(kt) < 1:
+        kw = np.asarray(knots_omega, dtype=float)
+        if kt.ndim != 1 or kt.shape != kw.shape or len(kt) < 1:
             raise ValueError("trajectory knot times and speeds must be 1-D arrays of equal length >= 1")
         if not t_apply_s >= kt[0]:
             raise ValueError(f"t_apply_s = {t_apply_s!r} must be >= the trajectory's start {kt[0]!r} s")
@@ -161,7 +162,7 @@ class SpeedProfile:
         delay = t_apply_s - kt[0]
         keep = self.knots_t < t_apply_s
         t = np.concatenate([self.knots_t[keep], [t_apply_s], kt[1:] + delay])
-        w = np.concatenate([self.knots_omega[keep], [float(self.omega(t_apply_s))], kr[1:] * RPM])
+        w = np.concatenate([self.knots_omega[keep], [float(self.omega(t_apply_s))], kw[1:]])
         return SpeedProfile.from_knots(t, w, float(self.knots_phase[0]))
 
     def max_rpm(self) -> float:

@@ -53,7 +53,7 @@ def test_every_rig_type_but_the_command_is_logged_at_its_stamp() -> None:
         field = msg.clock if t is topics.CLOCK else msg.header.stamp
         field.sec, field.nanosec = 12, 345_678_901
         assert head_stamp_ns(serialize_message(msg)) == 12_345_678_901, t.name
-    kp = convert.keyphasor_msg(0.123456789)
+    kp = convert.keyphasor_to_msg(0.123456789)
     assert head_stamp_ns(serialize_message(kp)) == convert.stamp_ns(kp.time_ref)  # the pulse instant
     assert head_stamp_ns(b"\x00\x01\x00\x00" + (-1).to_bytes(4, "little", signed=True) + bytes(4)) is None
     assert head_stamp_ns(b"\x00\x01") is None

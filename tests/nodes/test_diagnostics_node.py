@@ -143,9 +143,9 @@ def test_live_rub_diagnosis_matches_the_offline_diagnosis_of_the_bag(ros_env, tm
             for f in ("simulator.log", "speed.log", "diagnostics.log", "recorder.log")}
     assert codes == [0] * 4, logs
 
-    from nodes.bag_io import read_rig_bag
+    from rotor_rig.recording import read_recording
 
-    rec = read_rig_bag(bag_dir)
+    rec = read_recording(bag_dir)
     assert len(rec.blocks) == n_blocks[0]
     assert len(rec.event_messages) == len(events)
     assert rec.events and len(rec.truth_t_s) > 0 and rec.truth_in_contact.any()
@@ -190,17 +190,17 @@ def test_event_messages_round_trip_and_the_tracker_reports_onsets_and_clears() -
     import math
 
     from nodes import convert
-    from nodes.diagnostics_node import EventTracker
     from rotor_rig.diagnostics import Event
+    from rotor_rig.diagnostics.tracker import EventTracker
 
     active = Event("oil_whirl", "brg1", 1.25, None, 0.47, 60, 3e-6, "forward line at constant order")
-    msg = convert.condition_event_msg(active, True)
+    msg = convert.condition_event_to_msg(active, True)
     assert msg.active and math.isnan(msg.clear_s) and convert.stamp_s(msg.header.stamp) == 1.25
-    assert convert.event_from_msg(msg) == active
+    assert convert.condition_event_from_msg(msg) == active
     cleared = Event("rub", "disk2", 0.5, 0.75, None, 20, None, "")
-    msg = convert.condition_event_msg(cleared, False)
+    msg = convert.condition_event_to_msg(cleared, False)
     assert not msg.active and math.isnan(msg.order) and math.isnan(msg.value)
-    assert convert.event_from_msg(msg) == cleared and convert.stamp_s(msg.header.stamp) == 0.75
+    assert convert.condition_event_from_msg(msg) == cleared and convert.stamp_s(msg.header.stamp) == 0.75
 
     tracker = EventTracker()
     instant = Event("sensor_fault", "blocks", 0.1, 0.1, None, -1, None, "gap")
@@ -215,11 +215,11 @@ def test_diagnose_recording_equals_any_other_feeding_of_the_same_data() -> None:
     pulses) agree. (Not any order: pulses held back beyond ``keyphasor_latency_s`` of data count as lost.)"""
     import numpy as np
 
-    from nodes.bag_io import RigRecording, diagnose_recording, feed_order, monitor_config
     from rotor_rig.config import load_config
     from rotor_rig.diagnostics import Monitor
     from rotor_rig.model import build_model
     from rotor_rig.probes import ProbeBlock, ProbeSetup, keyphasor_times
+    from rotor_rig.recording import RigRecording, diagnose_recording, feed_order, monitor_config
     from rotor_rig.reduced_model import reduce_model
     from rotor_rig.solver.simulator import Simulator
     from rotor_rig.speed import RPM, SpeedProfile

@@ -192,7 +192,7 @@ def test_rig_follows_commands_records_and_matches_the_offline_simulation(ros_env
     initial = SpeedProfile.from_knots(list(first.t_s), np.asarray(first.speed_rpm) * RPM)
     profile = initial
     for tr in later:
-        profile = profile.spliced(applied[tr.sequence], list(tr.t_s), list(tr.speed_rpm))
+        profile = profile.spliced(applied[tr.sequence], list(tr.t_s), np.asarray(tr.speed_rpm) * RPM)
     cfg = load_config()
     sim = Simulator(reduce_model(build_model(cfg)), initial)
     sim.update_profile(profile)

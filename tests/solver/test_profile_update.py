@@ -32,7 +32,7 @@ def coastdown_from(t_ramp: float) -> SpeedProfile:
 
 
 def integrator_time(sim: Simulator) -> float:
-    return float(sim.snapshot().ts[kn.TS_T])
+    return float(sim.snapshot().step_control[kn.TS_T])
 
 
 FIELDS = ("t_s", "q", "v", "speed_rad_s", "phase_rad", "keyphasor_t_s", "keyphasor_q")
@@ -78,7 +78,7 @@ def test_late_trajectory_at_earliest_change_equals_one_go(reduced) -> None:
     t_apply = live.earliest_change_s
     assert integrator_time(live) < t_apply <= integrator_time(live) + 1 / live.fs_hz
     assert (t_apply * live.fs_hz).is_integer()
-    prof = live.profile.spliced(t_apply, [0.05, 0.55], [4000.0, 3000.0])
+    prof = live.profile.spliced(t_apply, [0.05, 0.55], np.array([4000.0, 3000.0]) * RPM)
     live.update_profile(prof)
     second = live.advance(0.7)
     one = Simulator(reduced, prof).advance(0.8)

@@ -58,7 +58,7 @@ def test_constant_and_negative_speed():
 
 def test_spliced_on_time_is_the_new_trajectory_and_keeps_the_past() -> None:
     old = SpeedProfile.from_knots([0.0, 2.0], np.array([1000.0, 2000.0]) * RPM)
-    new = old.spliced(1.0, [1.0, 1.5, 4.0], [1500.0, 1500.0, 3000.0])
+    new = old.spliced(1.0, [1.0, 1.5, 4.0], np.array([1500.0, 1500.0, 3000.0]) * RPM)
     t = np.linspace(0.0, 6.0, 601)
     want = np.interp(t, [0.0, 1.0, 1.5, 4.0], [1000.0, 1500.0, 1500.0, 3000.0]) * RPM
     assert np.allclose(new.omega(t), want, rtol=1e-14)
@@ -71,9 +71,9 @@ def test_spliced_on_time_is_the_new_trajectory_and_keeps_the_past() -> None:
 
 def test_spliced_late_is_delayed_and_has_no_speed_step() -> None:
     old = SpeedProfile.from_knots([0.0, 2.0], np.array([1000.0, 2000.0]) * RPM)
-    new = old.spliced(1.2, [1.0, 2.0], [1500.0, 2500.0])  # planned for 1.0 s, applied at 1.2 s
+    new = old.spliced(1.2, [1.0, 2.0], np.array([1500.0, 2500.0]) * RPM)  # planned for 1.0 s, applied at 1.2 s
     assert new.omega(1.2) == pytest.approx(old.omega(1.2), rel=1e-15)
     assert list(new.knots_t) == [0.0, 1.2, 2.2]
     assert new.omega(2.2) == pytest.approx(2500.0 * RPM)
     with pytest.raises(ValueError, match="t_apply_s"):
-        old.spliced(0.5, [1.0, 2.0], [1500.0, 2500.0])
+        old.spliced(0.5, [1.0, 2.0], np.array([1500.0, 2500.0]) * RPM)

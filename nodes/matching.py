@@ -1,0 +1,24 @@
+"""Whether a node's writers have matched the readers it waits for, before it sends what they must not miss."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping
+
+from rclpy.node import Node
+from rclpy.publisher import Publisher
+
+
+def writers_matched(node: Node, publishers: Mapping[str, Publisher], awaited: Iterable[str]) -> bool:
+    """Every ``awaited`` node subscribes to some of the topics of ``publishers`` (topic name -> publisher),
+    and each publisher has matched every subscription the graph shows on its topic.
+
+    The graph showing a subscription is not enough: a writer matches a discovered reader a little later. A
+    node announces its endpoints together, in one discovery burst, so one of them seen means all are.
+    """
+    seen: set[str] = set()
+    for name, pub in publishers.items():
+        infos = node.get_subscriptions_info_by_topic(name)
+        seen |= {i.node_name for i in infos}
+        if pub.get_subscription_count() < len(infos):
+            return False
+    return set(awaited) <= seen

@@ -1,0 +1,12 @@
+"""The rig without ROS: the runner that produces the simulator node's chunks, and what one chunk puts out.
+
+`RigRunner` (lookahead, trajectory splicing, ``stop_at_s``) and `chunk_outputs` serve the simulator node and
+the offline scenario writer alike, so a scenario bag holds what the rig would have recorded.
+"""
+
+from .outputs import BearingState, GroundTruth, RigOutputs, RubContact, SpeedState, chunk_outputs
+from .runner import RigRunner, Splice
+from .trajectory import SpeedTrajectory
+
+__all__ = ["BearingState", "GroundTruth", "RigOutputs", "RigRunner", "RubContact", "Splice", "SpeedState",
+           "SpeedTrajectory", "chunk_outputs"]
