@@ -161,8 +161,8 @@ class Latch:
             self._run = 0
         if not self.active and self._run >= self.n_on:
             self._run = 0
-            self.event = Event(self.condition, self.probe, self._run_t, None, order, self._run_rev, value,
-                               detail)
+            self.event = Event(condition=self.condition, probe=self.probe, onset_s=self._run_t, order=order,
+                               revolution=self._run_rev, value=value, detail=detail)
             return self.event, None
         if self.active and self._run >= self.n_off:
             self._run = 0

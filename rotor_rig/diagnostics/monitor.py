@@ -5,12 +5,13 @@ revolution once its closing keyphasor pulse and all its samples are in, in revol
 buffered data alone; every time it reports is the data's clock. So the same inputs give the same features
 and events whatever the block sizes: live equals offline.
 
-Per revolution it runs, per probe, the synchronous fit (`order_tracking`); per X/Y plane the centerline,
-the orbit, the levels (`levels`) and the rub score (`rub`); every ``spectrum_every`` revolutions, per plane, a
-full spectrum over the last ``spectrum_revs`` revolutions (`spectra`) for the fractional lines and oil whirl
-(`subharmonic`); on speed sweeps the 1X resonance (`resonance`); at steady speed, over the last
-``chaos_revs`` once-per-revolution points, the motion classifier `rotor_rig.classify.classify` (chaos).
-A sensor fault (`sensor_faults`) skips the analysis of the revolutions and planes it touches.
+The engine does what every condition needs: it buffers the samples, cuts the revolutions
+(`rotor_rig.signal.revolutions`), fits each one per probe (`order_tracking`), checks the sensors
+(`sensor_faults`: a fault skips the analysis of the revolutions and planes it touches), measures each X/Y
+plane's orbit, keeps its spectrum window (`window`, every ``spectrum_every`` revolutions over the last
+``spectrum_revs``) and grades the conditions (`Monitor.status`). Each plane's good revolutions then go to its
+detectors (`detectors`): fractional lines and oil whirl, rub, alert / danger levels, resonance on speed
+sweeps, chaos at steady speed.
 """
 
 from __future__ import annotations
@@ -25,21 +26,33 @@ from typing import Any
 
 import numpy as np
 
-from ..classify import classify
-from ..probes import GAP_VOLTS, SENSITIVITY_V_PER_M, ProbeBlock
-from ..signal.spectrum import full_spectrum
-from .events import Event, Features, Latch, PlaneFeatures, ProbeFeatures
+from ..probes import ProbeBlock, probe_planes, reading_m
+from ..signal.revolutions import RevolutionSpan, SampleBuffer, cut_revolution, first_sample_at_or_after
+from .detectors import (
+    ChaosDetector,
+    Detector,
+    LevelsDetector,
+    PlaneRevolution,
+    ResonanceDetector,
+    RubDetector,
+    SubharmonicDetector,
+)
+from .events import Event, Features, PlaneFeatures, ProbeFeatures
 from .levels import Levels, default_levels
-from .order_tracking import centerline, fit_revolution, revolution_phase
-from .resonance import find_resonance
-from .rub import RubBaseline, RubSettings, ellipse_semi_major, rub_score
+from .order_tracking import RevolutionFit, centerline, fit_revolution
+from .rub import RubSettings, ellipse_semi_major
 from .sensor_faults import MIN_SPEED_RPM, block_gap, keyphasor_interval_fault, nonfinite_channels, speed_fault
-from .spectra import Line, find_lines, orbit_xy
-from .subharmonic import WhirlTracker, fractional_lines, whirl_candidate
+from .spectra import orbit_xy
+from .window import SpectrumWindow, window_spectrum
 
 __all__ = ["Monitor", "MonitorConfig"]
 
-_HF_FROM = 5  # harmonics above 5X count as impact / high-frequency content (index 5 = 6X)
+SEVERITY: Mapping[str, str] = MappingProxyType({
+    "rub": "ERROR", "danger": "ERROR", "alert": "WARN", "subharmonic": "WARN", "oil_whirl": "WARN",
+    "chaos": "WARN", "resonance": "WARN", "sensor_fault": "WARN"})
+"""Level of each condition while it is active in `Monitor.status` (diagnostic_msgs levels)."""
+STATUS_ORDER = ("rub", "alert", "danger", "subharmonic", "oil_whirl", "chaos", "resonance", "sensor_fault")
+"""The order of the conditions of a plane in `Monitor.status`."""
 
 
 @dataclass(frozen=True)
@@ -130,48 +143,35 @@ class MonitorConfig:
         return MonitorConfig(**base)
 
 
-def _amp_at(orders: np.ndarray, amp: np.ndarray, order: float) -> float:
-    """Largest bin within one bin of ``order`` in a spectrum."""
-    step = orders[1] - orders[0]
-    k = int(np.clip(np.searchsorted(orders, order), 1, len(orders) - 2))
-    return float(amp[k - 1:k + 2].max()) if abs(orders[k] - order) <= 2 * step else 0.0
+def plane_detectors(name: str, mc: MonitorConfig) -> tuple[Detector, ...]:
+    """The detectors of plane ``name``, in the order they see each revolution (so events of one revolution
+    are recorded in that order)."""
+    return (SubharmonicDetector(name, n_on=mc.subharmonic_n_on, n_off=mc.subharmonic_n_off,
+                                whirl_windows=mc.whirl_windows, whirl_order_tol=mc.whirl_order_tol),
+            RubDetector(name, mc.rub, mc.rub_gaps.get(name)),
+            LevelsDetector(name, mc.levels.get(name, Levels()), n_on=mc.level_n_on, n_off=mc.level_n_off),
+            ResonanceDetector(name, every=mc.resonance_every),
+            ChaosDetector(name, revs=mc.chaos_revs, every=mc.chaos_every, tol_rel=mc.chaos_tol_rel,
+                          speed_tol=mc.chaos_speed_tol, settling=mc.chaos_settling))
 
 
 class _Plane:
-    """Per-plane state: continuity buffers, latches, trackers."""
+    """Per-plane state: the run of good revolutions, the spectrum window, the detectors."""
 
     def __init__(self, name: str, ix: int, iy: int, mc: MonitorConfig) -> None:
         self.name, self.ix, self.iy = name, ix, iy
         self.grids: deque[np.ndarray] = deque(maxlen=mc.spectrum_revs)
-        self.points: deque[np.ndarray] = deque(maxlen=mc.chaos_revs)
-        self.speeds: deque[float] = deque(maxlen=mc.chaos_revs)
-        self.extent: deque[float] = deque(maxlen=mc.chaos_revs)
         self.count = 0  # consecutive good revolutions
-        self.lines: tuple[Line, ...] = ()
-        self.frac_amp = 0.0
-        self.reverse_amp = 0.0
-        self.line_power = 0.0  # Σ A² of the low-order (< 2X) non-harmonic lines of the latest window
-        self.whirl = WhirlTracker(mc.whirl_windows, mc.whirl_order_tol)
-        self.baseline = RubBaseline(mc.rub)
-        self.sweep: list[tuple[float, float, float, float, int]] = []
-        self.sweep_dir = 0
-        self.reported: list[float] = []
-        self.latch = {
-            "rub": Latch("rub", name, mc.rub.n_on, mc.rub.n_off),
-            "alert": Latch("alert", name, mc.level_n_on, mc.level_n_off),
-            "danger": Latch("danger", name, mc.level_n_on, mc.level_n_off),
-            "subharmonic": Latch("subharmonic", name, mc.subharmonic_n_on, mc.subharmonic_n_off),
-            "oil_whirl": Latch("oil_whirl", name, 1, mc.subharmonic_n_off),
-            "chaos": Latch("chaos", name, 2, 2),
-        }
-        self.values: dict[str, dict[str, float]] = {k: {} for k in (*self.latch, "resonance", "sensor_fault")}
+        self.window: SpectrumWindow | None = None
+        self.detectors = plane_detectors(name, mc)
+        self.rub = next(d for d in self.detectors if isinstance(d, RubDetector))
+        self.owner = {c: d for d in self.detectors for c in d.conditions}
 
     def reset(self) -> None:
         self.grids.clear()
-        self.points.clear()
-        self.speeds.clear()
-        self.extent.clear()
         self.count = 0
+        for d in self.detectors:
+            d.reset()
 
 
 class Monitor:
@@ -199,9 +199,7 @@ class Monitor:
         self._names: tuple[str, ...] | None = None
         self._angles: tuple[float, ...] = ()
         self._fs = 0.0
-        self._data = np.empty((0, 0))
-        self._k0 = 0  # absolute index of column 0 of _data
-        self._n = 0  # valid columns
+        self._samples = SampleBuffer(0, 1.0)
         self._next_k: int | None = None  # expected first_sample_index of the next block
         self._kp: list[float] = []
         self._kp_base = 0  # revolution index of _kp[0]
@@ -222,9 +220,7 @@ class Monitor:
         elif block.names != self._names or block.fs_hz != self._fs:
             self._instant("blocks", block.t0_ns * 1e-9, "block with different channels or rate dropped")
             return self._process()
-        data = np.asarray(block.data, dtype=float)
-        if block.units == "V":
-            data = (data - GAP_VOLTS) / SENSITIVITY_V_PER_M
+        data = reading_m(block.data, block.units)
         gap = block_gap(self._next_k, block.first_sample_index)
         if gap < 0:
             self._instant("blocks", block.first_sample_index / self._fs,
@@ -232,15 +228,15 @@ class Monitor:
             return self._process()
         if gap > 0:
             t_a, t_b = self._next_k / self._fs, block.first_sample_index / self._fs
-            self._events.append(Event("sensor_fault", "blocks", t_a, t_b, None, -1, float(gap),
-                                      f"gap of {gap} samples in the blocks"))
+            self._events.append(Event(condition="sensor_fault", probe="blocks", onset_s=t_a, clear_s=t_b,
+                                      value=float(gap), detail=f"gap of {gap} samples in the blocks"))
             if gap > self.config.max_gap_s * self._fs:
-                self._k0, self._n = block.first_sample_index, 0
+                self._samples.restart(block.first_sample_index)
             else:
-                self._append(np.full((data.shape[0], gap), np.nan))
+                self._samples.append(np.full((data.shape[0], gap), np.nan))
         elif self._next_k is None:
-            self._k0 = block.first_sample_index
-        self._append(data)
+            self._samples.restart(block.first_sample_index)
+        self._samples.append(data)
         self._next_k = block.first_sample_index + block.n_samples
         return self._process()
 
@@ -287,16 +283,15 @@ class Monitor:
     def status(self) -> dict[str, dict[str, dict[str, Any]]]:
         """Per plane (and "keyphasor", "speed", "blocks"), per condition: ``{"level": "OK" | "WARN" |
         "ERROR", "values": {...}}``, the shape of a diagnostic_msgs/DiagnosticArray."""
-        severity = {"rub": "ERROR", "danger": "ERROR", "alert": "WARN", "subharmonic": "WARN",
-                    "oil_whirl": "WARN", "chaos": "WARN", "resonance": "WARN", "sensor_fault": "WARN"}
         out: dict[str, dict[str, dict[str, Any]]] = {}
         for name, p in self._planes.items():
             out[name] = {}
-            for cond in (*p.latch, "resonance", "sensor_fault"):
-                active = p.latch[cond].active if cond in p.latch else (("sensor_fault", name) in self._open
-                                                                         and cond == "sensor_fault")
-                out[name][cond] = {"level": severity[cond] if active else "OK",
-                                   "values": dict(p.values[cond])}
+            for cond in STATUS_ORDER:
+                if cond == "sensor_fault":
+                    active, values = ("sensor_fault", name) in self._open, {}
+                else:
+                    active, values = p.owner[cond].active(cond), dict(p.owner[cond].values[cond])
+                out[name][cond] = {"level": SEVERITY[cond] if active else "OK", "values": values}
         for src in ("keyphasor", "speed", "blocks"):
             active = ("sensor_fault", src) in self._open
             out[src] = {"sensor_fault": {"level": "WARN" if active else "OK", "values": {}}}
@@ -307,49 +302,37 @@ class Monitor:
     def _setup(self, block: ProbeBlock) -> None:
         self._names, self._angles, self._fs = block.names, tuple(block.angles_deg), float(block.fs_hz)
         self._t_first = block.first_sample_index / self._fs
-        self._data = np.empty((len(block.names), max(4 * block.n_samples, int(2 * self._fs))))
-        for i, n in enumerate(block.names):
-            if n.endswith("_x") and n[:-2] + "_y" in block.names:
-                plane = n[:-2]
-                self._planes[plane] = _Plane(plane, i, block.names.index(plane + "_y"), self.config)
+        self._samples = SampleBuffer(len(block.names), self._fs, max(4 * block.n_samples, int(2 * self._fs)))
+        for plane, ix, iy in probe_planes(block.names):
+            self._planes[plane] = _Plane(plane, ix, iy, self.config)
 
-    def _append(self, data: np.ndarray) -> None:
-        m = data.shape[1]
-        if self._n + m > self._data.shape[1]:
-            grown = np.empty((self._data.shape[0], max(2 * self._data.shape[1], self._n + m)))
-            grown[:, :self._n] = self._data[:, :self._n]
-            self._data = grown
-        self._data[:, self._n:self._n + m] = data
-        self._n += m
-
-    def _trim(self, k_keep: int) -> None:
-        drop = k_keep - self._k0
-        if drop > self._data.shape[1] // 2 and drop <= self._n:
-            self._data[:, :self._n - drop] = self._data[:, drop:self._n].copy()
-            self._n -= drop
-            self._k0 = k_keep
-
-    def _record(self, ev: Event | None, cleared: Event | None, key: tuple[str, str]) -> None:
-        if ev is not None:
+    def _record(self, event: Event) -> None:
+        """Log an event a detector or a sensor check raised (``clear_s`` None), cleared or reported whole."""
+        key = (event.condition, event.probe)
+        if event.clear_s is None:
             self._open[key] = len(self._events)
-            self._events.append(ev)
-        if cleared is not None:
-            self._events[self._open.pop(key)] = cleared
+            self._events.append(event)
+        elif key in self._open:
+            self._events[self._open.pop(key)] = event
+        else:
+            self._events.append(event)
 
     def _instant(self, where: str, t_s: float, detail: str) -> None:
-        self._events.append(Event("sensor_fault", where, t_s, t_s, None, -1, None, detail))
+        """A sensor fault over at once (a dropped input), logged beside any fault of ``where`` still open."""
+        self._events.append(Event(condition="sensor_fault", probe=where, onset_s=t_s, clear_s=t_s,
+                                  detail=detail))
 
     def _raise_fault(self, where: str, t_s: float, detail: str, revolution: int = -1) -> None:
         if ("sensor_fault", where) not in self._open:
-            self._record(Event("sensor_fault", where, t_s, None, None, revolution, None, detail), None,
-                         ("sensor_fault", where))
+            self._record(Event(condition="sensor_fault", probe=where, onset_s=t_s, revolution=revolution,
+                               detail=detail))
 
     def _clear_fault(self, where: str, t_s: float) -> None:
         key = ("sensor_fault", where)
         if key in self._open:
             event = self._events[self._open[key]]
             # A fault dated at a missing pulse's due time can be cleared by a revolution that opened earlier.
-            self._record(None, replace(event, clear_s=max(t_s, event.onset_s)), key)
+            self._record(replace(event, clear_s=max(t_s, event.onset_s)))
 
     def _speed_at(self, t_s: float) -> float | None:
         i = bisect.bisect_right(self._speed_t, t_s)
@@ -373,17 +356,16 @@ class Monitor:
         out: list[Features] = []
         if self._names is None:
             return out
-        fs, end_k = self._fs, self._k0 + self._n
+        fs, end_k = self._fs, self._samples.end
         while True:
             i = self._rev - self._kp_base
             if i + 1 >= len(self._kp):
                 self._keyphasor_timeout(i, end_k)
                 break
-            t_open, t_close = self._kp[i], self._kp[i + 1]
-            kb = math.ceil(t_close * fs)
-            if kb >= end_k:
+            span = RevolutionSpan.between(self._kp[i], self._kp[i + 1], fs)
+            if span.cut_stop > end_k:
                 break  # samples not all in yet
-            f = self._revolution(i, t_open, t_close)
+            f = self._revolution(i, span)
             if f is not None:
                 out.append(f)
                 self._features.append(f)
@@ -397,10 +379,10 @@ class Monitor:
                 del self._good_interval[r]
         if self._kp and self._rev - self._kp_base < len(self._kp):
             t_keep = self._kp[self._rev - self._kp_base]
-            self._trim(max(self._k0, math.ceil(t_keep * fs) - 2))
+            self._samples.forget_before(max(self._samples.start, first_sample_at_or_after(t_keep, fs) - 2))
         else:  # no pulse yet: keep what a late first pulse may still open
             t_keep = (end_k - 1) / fs - 2 * self.config.keyphasor_latency_s - 1.0
-            self._trim(max(self._k0, math.floor(t_keep * fs)))
+            self._samples.forget_before(max(self._samples.start, math.floor(t_keep * fs)))
         j = bisect.bisect_left(self._speed_t, t_keep - 10.0) - 1  # speed readings: keep the one in force
         if j > 1000:
             del self._speed_t[:j], self._speed_v[:j]
@@ -421,8 +403,9 @@ class Monitor:
             self._raise_fault("keyphasor", onset, "no keyphasor pulse for 1.5 expected revolutions",
                               self._rev)
 
-    def _revolution(self, i: int, t_open: float, t_close: float) -> Features | None:
-        mc, fs, rev = self.config, self._fs, self._rev
+    def _revolution(self, i: int, span: RevolutionSpan) -> Features | None:
+        mc, rev = self.config, self._rev
+        t_open, t_close = span.t_open_s, span.t_close_s
         period = t_close - t_open
         exp = self._expected_period(t_open, rev)
         why = keyphasor_interval_fault(period, exp)
@@ -437,8 +420,7 @@ class Monitor:
             return None
         self._clear_fault("keyphasor", t_open)
         self._good_interval[rev] = period
-        ka, kb = math.ceil(t_open * fs), math.ceil(t_close * fs)
-        if ka - 1 < self._k0:
+        if span.cut_start < self._samples.start:
             if not self._started:
                 return None  # before the analysis began (the first samples or pulses): nothing to report
             for p in self._planes.values():
@@ -446,22 +428,20 @@ class Monitor:
                 p.reset()
             return None
         self._started = True
-        x = self._data[:, ka - 1 - self._k0:kb + 1 - self._k0]
-        t = (ka - 1 + np.arange(x.shape[1])) / fs
         t_prev = self._kp[i - 1] if i >= 1 and (rev - 1) in self._good_interval else None
-        phase = revolution_phase(t, t_open, t_close, t_prev)
+        cut = cut_revolution(self._samples, span, t_prev)
+        x, phase = cut.data, cut.phase_rad
         bad = nonfinite_channels(x)
-        inner = x[:, 1:-1]
-        fit = fit_revolution(np.where(bad[:, None], 0.0, inner), phase[1:-1])
-        grid_phase = 2 * np.pi * np.arange(mc.points_per_rev + 1) / mc.points_per_rev
+        fit = fit_revolution(np.where(bad[:, None], 0.0, cut.inner), cut.inner_phase_rad)
         probes: dict[str, ProbeFeatures] = {}
         for c, name in enumerate(self._names):
             if not bad[c]:
-                probes[name] = ProbeFeatures(float(fit.amp[c, 0]), float(fit.phase_deg[c, 0]),
-                                             float(fit.amp[c, 1]), float(fit.phase_deg[c, 1]),
-                                             float(fit.pp[c]), float(fit.dc[c]))
+                probes[name] = ProbeFeatures(
+                    amp_1x=float(fit.amp[c, 0]), phase_1x_deg=float(fit.phase_deg[c, 0]),
+                    amp_2x=float(fit.amp[c, 1]), phase_2x_deg=float(fit.phase_deg[c, 1]),
+                    pp=float(fit.pp[c]), dc=float(fit.dc[c]))
         planes: dict[str, PlaneFeatures] = {}
-        lines: dict[str, tuple[Line, ...]] = {}
+        lines: dict[str, tuple] = {}
         rpm = 60.0 / period
         for p in self._planes.values():
             if bad[p.ix] or bad[p.iy]:
@@ -469,148 +449,41 @@ class Monitor:
                 p.reset()
                 continue
             self._clear_fault(p.name, t_open)
-            pf = self._plane(p, fit, x, inner, phase, grid_phase, rpm, t_open, rev)
-            planes[p.name] = pf
-            lines[p.name] = p.lines
-        return Features(rev, t_open, t_close, rpm, MappingProxyType(probes), MappingProxyType(planes),
-                        MappingProxyType(lines))
+            planes[p.name] = self._plane(p, fit.rows(p.ix, p.iy), x[[p.ix, p.iy]], cut.inner[[p.ix, p.iy]],
+                                         phase, rpm, t_open, rev)
+            lines[p.name] = () if p.window is None else p.window.lines
+        return Features(revolution=rev, t_start_s=t_open, t_end_s=t_close, speed_rpm=rpm,
+                        probes=MappingProxyType(probes), planes=MappingProxyType(planes),
+                        lines=MappingProxyType(lines))
 
-    def _plane(self, p: _Plane, fit: Any, x: np.ndarray, inner: np.ndarray, phase: np.ndarray,
-               grid_phase: np.ndarray, rpm: float, t_open: float, rev: int) -> PlaneFeatures:
+    def _plane(self, p: _Plane, fit: RevolutionFit, x: np.ndarray, inner: np.ndarray, phase: np.ndarray,
+               rpm: float, t_open: float, rev: int) -> PlaneFeatures:
+        """Measure one good revolution of a plane (``fit``, ``x``, ``inner``: its X and Y rows) and run its
+        detectors."""
         mc = self.config
         ax, ay = self._angles[p.ix], self._angles[p.iy]
-        ox, oy = orbit_xy(inner[p.ix], inner[p.iy], ax, ay)
-        cx, cy = centerline(float(fit.dc[p.ix]), float(fit.dc[p.iy]), ax, ay)
+        ox, oy = orbit_xy(inner[0], inner[1], ax, ay)
+        cx, cy = centerline(float(fit.dc[0]), float(fit.dc[1]), ax, ay)
         max_r = float(np.sqrt(np.max(ox * ox + oy * oy)))
         r_c = float(np.sqrt(np.max((ox - cx) ** 2 + (oy - cy) ** 2)))
-        vx, vy = orbit_xy(fit.vector[p.ix, 0], fit.vector[p.iy, 0], ax, ay)
+        vx, vy = orbit_xy(fit.vector[0, 0], fit.vector[1, 0], ax, ay)
         semi = ellipse_semi_major(complex(vx), complex(vy))
-        shape_ratio = r_c / semi if semi > 0 else 1.0
-        amp1 = float(max(fit.amp[p.ix, 0], fit.amp[p.iy, 0]))
-        # What the synchronous fit leaves, less what the latest window's low-order lines (whirl, subharmonics:
-        # reported on their own) account for, plus the harmonics above 5X.
-        nonsync = float(max(np.sqrt(max(fit.residual_rms[c] ** 2 - p.line_power, 0.0)
-                                    + np.sum(fit.amp[c, _HF_FROM:] ** 2) / 2) for c in (p.ix, p.iy)))
-        grid = np.vstack([np.interp(grid_phase, phase, x[p.ix]), np.interp(grid_phase, phase, x[p.iy])])
+        grid_phase = 2 * np.pi * np.arange(mc.points_per_rev + 1) / mc.points_per_rev
+        grid = np.vstack([np.interp(grid_phase, phase, x[0]), np.interp(grid_phase, phase, x[1])])
         p.grids.append(grid)
         p.count += 1
         gx, gy = orbit_xy(grid[0, 0], grid[1, 0], ax, ay)
-        p.points.append(np.array([gx, gy]))
-        p.speeds.append(rpm)
-        p.extent.append(2 * r_c)
-        if p.count >= mc.spectrum_revs and p.count % mc.spectrum_every == 0:
-            self._spectrum(p, ax, ay, t_open, rev)
-        v1 = complex(fit.vector[p.ix, 0])
-        score, sig = rub_score(mc.rub, amp_1x=amp1, max_radius=max_r, gap=mc.rub_gaps.get(p.name),
-                               nonsync=nonsync, fractional=p.frac_amp, reverse=p.reverse_amp,
-                               shape_ratio=shape_ratio, baseline=p.baseline, v1=v1, speed_rpm=rpm)
-        p.baseline.update(v1, shape_ratio, rpm)
-        detail = "rub signatures: " + ", ".join(f"{k} {v:.2f}" for k, v in sig.items() if v >= 0.5)
-        self._record(*p.latch["rub"].update(score >= 1.0, score < mc.rub.clear_score, t_open, rev,
-                                            value=score, detail=detail), ("rub", p.name))
-        p.values["rub"] = {"score": score, **sig}
-        pp = float(max(fit.pp[p.ix], fit.pp[p.iy]))
-        alert, danger = mc.levels.get(p.name, Levels()).at(rpm)
-        hyst = 1 - mc.levels.get(p.name, Levels()).hysteresis
-        for cond, lvl in (("alert", alert), ("danger", danger)):
-            detail = f"peak-to-peak {pp * 1e6:.0f} um, level {lvl * 1e6:.0f} um"
-            self._record(*p.latch[cond].update(pp > lvl, pp < hyst * lvl, t_open, rev, value=pp,
-                                               detail=detail), (cond, p.name))
-            p.values[cond] = {"pp_m": pp, "level_m": lvl}
-        self._resonance(p, rpm, float(fit.amp[p.ix, 0]), float(fit.phase_deg[p.ix, 0]), t_open, rev)
-        if p.count >= mc.chaos_revs and p.count % mc.chaos_every == 0:
-            self._chaos(p, t_open, rev)
-        return PlaneFeatures(cx, cy, max_r, score)
-
-    def _spectrum(self, p: _Plane, ax: float, ay: float, t_open: float, rev: int) -> None:
-        mc = self.config
-        n = mc.points_per_rev
-        g = np.concatenate([gr[:, :n] for gr in p.grids] + [p.grids[-1][:, n:]], axis=1)
-        ox, oy = orbit_xy(g[0], g[1], ax, ay)
-        phase = 2 * np.pi * np.arange(g.shape[1]) / n
-        orders, amp = full_spectrum(ox, oy, phase, n)
-        one_x = float(amp[np.argmin(np.abs(orders - 1.0))])
-        floor = max(mc.line_min_amplitude, mc.line_min_rel_1x * one_x)
-        p.lines = tuple(find_lines(orders, amp, min_amplitude=floor, min_rel=0.0))
-        whirl = whirl_candidate(p.lines)
-        whirl_order = p.whirl.update(whirl)
-        # A forward line in the whirl band and not locked at ½X is a whirl candidate, not a subharmonic.
-        fr = [f for f in fractional_lines(p.lines, tol=mc.fraction_tol)
-              if whirl_candidate([f.line]) is None]
-        p.frac_amp = max((f.line.amplitude for f in fr), default=0.0)
-        # Reverse whirl counts where it exceeds the forward content at the same order: an elliptical
-        # (anisotropic) forward whirl has a smaller reverse image, a friction-driven backward whirl does not.
-        # A fractional line is the "fractional" signature already: not counted a second time as reverse.
-        frac = [f.line for f in fractional_lines(p.lines, tol=mc.fraction_tol)]
-        p.reverse_amp = sum(max(0.0, ln.amplitude - _amp_at(orders, amp, ln.order))
-                            for ln in p.lines if ln.direction == "reverse" and not any(ln is f for f in frac))
-        p.line_power = sum(ln.amplitude ** 2 for ln in p.lines if ln.order < 2.0)
-        t0 = t_open  # a window reports at the start of its last revolution
-        top = fr[0] if fr else None
-        self._record(*p.latch["subharmonic"].update(
-            top is not None, top is None, t0, rev, order=None if top is None else top.line.order,
-            value=None if top is None else top.line.amplitude,
-            detail="" if top is None else f"{top.fraction}X line, {top.line.direction}"),
-            ("subharmonic", p.name))
-        p.values["subharmonic"] = ({} if top is None else
-                                   {"order": top.line.order, "amplitude_m": top.line.amplitude})
-        self._record(*p.latch["oil_whirl"].update(
-            whirl_order is not None, whirl_order is None, t0, rev, order=whirl_order,
-            value=None if whirl is None else whirl.amplitude,
-            detail="forward line at constant order"), ("oil_whirl", p.name))
-        p.values["oil_whirl"] = {} if whirl_order is None else {"order": whirl_order}
-
-    def _resonance(self, p: _Plane, rpm: float, amp: float, phase_deg: float, t_open: float,
-                   rev: int) -> None:
-        mc = self.config
-        if p.sweep:
-            d = rpm - p.sweep[-1][0]
-            step = 1 if d > 1e-9 * rpm else -1 if d < -1e-9 * rpm else 0
-            if step == 0 or (p.sweep_dir and step != p.sweep_dir):
-                p.sweep, p.sweep_dir, p.reported = [], 0, []
-            else:
-                p.sweep_dir = step
-        p.sweep.append((rpm, amp, phase_deg, t_open, rev))
-        if len(p.sweep) > 20_000:
-            del p.sweep[:len(p.sweep) - 20_000]
-        if len(p.sweep) < 10 or rev % mc.resonance_every:
-            return
-        s, a, ph, ts, rv = (np.asarray(c) for c in zip(*p.sweep, strict=True))
-        r = find_resonance(s, a, ph)
-        if r is None or any(abs(r.critical_rpm / c - 1) < 0.02 for c in p.reported):
-            return
-        far = r.n2_rpm if p.sweep_dir > 0 else r.n1_rpm
-        if (rpm - far) * p.sweep_dir <= 0:
-            return  # still inside the half-power band
-        order = np.argsort(s)
-        near = r.n1_rpm if p.sweep_dir > 0 else r.n2_rpm
-        t_in, t_out = float(np.interp(near, s[order], ts[order])), float(np.interp(far, s[order], ts[order]))
-        p.reported.append(r.critical_rpm)
-        k = int(np.argmin(np.abs(ts - t_in)))
-        self._events.append(Event("resonance", p.name, t_in, t_out, 1.0, int(rv[k]), r.critical_rpm,
-                                  f"critical {r.critical_rpm:.0f} rpm, Q {r.q:.1f}, phase change "
-                                  f"{r.phase_change_deg:.0f} deg"))
-        p.values["resonance"] = {"critical_rpm": r.critical_rpm, "q": r.q, "n1_rpm": r.n1_rpm,
-                                 "n2_rpm": r.n2_rpm, "phase_change_deg": r.phase_change_deg}
-
-    def _chaos(self, p: _Plane, t_open: float, rev: int) -> None:
-        mc = self.config
-        sp = np.asarray(p.speeds)
-        if np.ptp(sp) > mc.chaos_speed_tol * sp.mean():
-            return
-        pts = np.asarray(p.points)
-        step = np.linalg.norm(np.diff(pts, axis=0), axis=1)
-        half = len(step) // 2
-        if np.mean(step[half:]) < mc.chaos_settling * np.mean(step[:half]):
-            p.values["chaos"] = {"settling": 1.0}
-            return  # a decaying transient (the section converging) is neither periodic yet nor chaotic
-        extent = float(np.median(p.extent))
-        try:
-            res = classify(pts, tol_rel=mc.chaos_tol_rel, orbit_extent=extent)
-        except ValueError:  # degenerate section (e.g. a shaft at rest): nothing to say
-            return
-        chaotic = res.motion == "chaotic"
-        self._record(*p.latch["chaos"].update(chaotic, not chaotic, t_open, rev,
-                                              value=res.K, detail=res.motion), ("chaos", p.name))
-        p.values["chaos"] = {"K": float("nan") if res.K is None else res.K,
-                             "period": float(res.period or 0)}
+        new_window = p.count >= mc.spectrum_revs and p.count % mc.spectrum_every == 0
+        if new_window:
+            p.window = window_spectrum(p.grids, ax, ay, points_per_rev=mc.points_per_rev,
+                                       line_min_amplitude=mc.line_min_amplitude,
+                                       line_min_rel_1x=mc.line_min_rel_1x, fraction_tol=mc.fraction_tol)
+        revolution = PlaneRevolution(plane=p.name, revolution=rev, t_open_s=t_open, speed_rpm=rpm, fit=fit,
+                                     max_radius=max_r, orbit_extent=2 * r_c,
+                                     shape_ratio=r_c / semi if semi > 0 else 1.0,
+                                     section_point=np.array([gx, gy]), good_revolutions=p.count,
+                                     window=p.window, new_window=new_window)
+        for detector in p.detectors:
+            for event in detector.update(revolution):
+                self._record(event)
+        return PlaneFeatures(centerline_x=cx, centerline_y=cy, max_radius=max_r, rub_score=p.rub.score)

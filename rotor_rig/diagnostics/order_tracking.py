@@ -2,7 +2,8 @@
 
 A revolution runs from one keyphasor instant to the next. The shaft phase inside it is the quadratic through
 the three keyphasor instants t_{k-1}, t_k, t_{k+1} (φ = 2π(k−1), 2πk, 2π(k+1)), exact at constant speed and
-on a constant-acceleration ramp; for the first revolution, with no earlier pulse, it is linear.
+on a constant-acceleration ramp; for the first revolution, with no earlier pulse, it is linear
+(`rotor_rig.signal.revolutions.revolution_phase`, which cuts the samples of a revolution too).
 
 Each probe's samples over the revolution are fitted by least squares with
 ``c0 + Σ_{h=1..H} (a_h cos hφ + b_h sin hφ)``: a synchronous DFT over exactly one revolution, which it equals
@@ -30,6 +31,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+
+from ..signal.revolutions import revolution_phase
 
 __all__ = ["N_HARMONICS", "RevolutionFit", "centerline", "fit_revolution", "revolution_phase"]
 
@@ -64,30 +67,11 @@ class RevolutionFit:
     pp: np.ndarray
     residual_rms: np.ndarray
 
-
-def revolution_phase(t_s: np.ndarray, t_open: float, t_close: float, t_prev: float | None = None
-                     ) -> np.ndarray:
-    """Shaft phase (rad, 0 at ``t_open``) at ``t_s`` inside the revolution [t_open, t_close].
-
-    Parameters
-    ----------
-    t_s : numpy.ndarray
-        Sample times (s).
-    t_open, t_close : float
-        Keyphasor instants opening and closing the revolution (s).
-    t_prev : float, optional
-        The keyphasor before ``t_open`` (s); with it the phase is the exact quadratic of a constant
-        acceleration, without it linear in time.
-    """
-    t = np.asarray(t_s, dtype=float) - t_open
-    T = t_close - t_open
-    if t_prev is None:
-        return 2 * np.pi * t / T
-    P = t_open - t_prev
-    # φ(t) = α t + β t², with φ(−P) = −2π and φ(T) = 2π.
-    beta = 2 * np.pi * (P - T) / (P * T * (P + T))
-    alpha = 2 * np.pi / T - beta * T
-    return t * (alpha + beta * t)
+    def rows(self, *channels: int) -> RevolutionFit:
+        """The fit of the given channels only, in that order (copies)."""
+        c = list(channels)
+        return RevolutionFit(amp=self.amp[c], phase_deg=self.phase_deg[c], vector=self.vector[c],
+                             dc=self.dc[c], pp=self.pp[c], residual_rms=self.residual_rms[c])
 
 
 def fit_revolution(x: np.ndarray, phase_rad: np.ndarray, n_harmonics: int = N_HARMONICS) -> RevolutionFit:

@@ -2,9 +2,11 @@
 
 `RevolutionTracker` takes probe blocks and keyphasor instants in any interleaving (live, a pulse arrives at
 the end of the chunk it falls in, before or after that chunk's block) and returns each revolution once its
-closing pulse and all its samples are in. Per revolution it gives the synchronous fit of
-`rotor_rig.diagnostics.order_tracking.fit_revolution` (1X vectors, DC, peak-to-peak) over the samples inside
-it, with the shaft phase of `revolution_phase` (the quadratic through three pulses), and the samples
+closing pulse and all its samples are in. It cuts them with the monitor's slicer
+(`rotor_rig.signal.revolutions`), so a revolution holds the same samples here as in the diagnosis. Per
+revolution it gives the synchronous fit of `rotor_rig.diagnostics.order_tracking.fit_revolution` (1X vectors,
+DC, peak-to-peak) over the samples inside it, with the shaft phase of `revolution_phase` (the quadratic
+through three pulses), and the samples
 resampled onto a grid uniform in phase (``points_per_rev`` per revolution, the first point at the keyphasor
 instant): the orbit and the input of the cascade.
 
@@ -14,13 +16,18 @@ again (a simulator reset) starts over, the revolution count going on.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from rotor_rig.diagnostics.order_tracking import RevolutionFit, fit_revolution, revolution_phase
+from rotor_rig.diagnostics.order_tracking import RevolutionFit, fit_revolution
 from rotor_rig.probes import ProbeBlock
+from rotor_rig.signal.revolutions import (
+    RevolutionSpan,
+    SampleBuffer,
+    cut_revolution,
+    first_sample_at_or_after,
+)
 
 __all__ = ["Revolution", "RevolutionTracker"]
 
@@ -75,8 +82,7 @@ class RevolutionTracker:
 
     def _start_over(self) -> None:
         self.fs_hz = 0.0
-        self._k0 = 0  # absolute index of _buf[:, 0]
-        self._buf: np.ndarray | None = None
+        self._buf: SampleBuffer | None = None
         self._kp: list[float] = []  # pulses from the one before the next revolution's opening on
         self._next = 0  # index in _kp of the next revolution's opening pulse
         self._prev_ok = False  # _kp[_next - 1] is a usable previous pulse
@@ -89,15 +95,16 @@ class RevolutionTracker:
     def feed_block(self, block: ProbeBlock) -> list[Revolution]:
         data = block.data if self.convert is None else self.convert(block.data)
         k = block.first_sample_index
-        if self._buf is not None and k == 0 and self._k0 + self._buf.shape[1] > 0:
+        if self._buf is not None and k == 0 and self._buf.end > 0:
             self._start_over()
-        if self._buf is None or self._buf.shape[0] != data.shape[0]:
-            self.fs_hz, self._k0, self._buf = float(block.fs_hz), k, np.array(data, dtype=float)
-        elif k != self._k0 + self._buf.shape[1]:  # a gap (or an overlap): the revolutions across it are lost
-            self._buf, self._k0 = np.array(data, dtype=float), k
+        if self._buf is None or self._buf.n_channels != data.shape[0]:
+            self.fs_hz = float(block.fs_hz)
+            self._buf = SampleBuffer(data.shape[0], self.fs_hz, 2 * data.shape[1])
+            self._buf.restart(k)
+        elif k != self._buf.end:  # a gap (or an overlap): the revolutions across it are lost
+            self._buf.restart(k)
             self._drop_before(k / self.fs_hz)
-        else:
-            self._buf = np.concatenate([self._buf, data], axis=1)
+        self._buf.append(data)
         return self._ready()
 
     def feed_keyphasor(self, t_s: float) -> list[Revolution]:
@@ -120,42 +127,33 @@ class RevolutionTracker:
         out: list[Revolution] = []
         if self._buf is None:
             return out
-        fs = self.fs_hz
-        buf_t0 = self._k0 / fs
-        buf_end = (self._k0 + self._buf.shape[1] - 1) / fs  # last sample time
         while self._next + 1 < len(self._kp):
-            t_open, t_close = self._kp[self._next], self._kp[self._next + 1]
-            if t_close > buf_end:
+            span = RevolutionSpan.between(self._kp[self._next], self._kp[self._next + 1], self.fs_hz)
+            if span.cut_stop > self._buf.end:
                 break
-            if t_open - 1.0 / fs < buf_t0:  # its first samples are not in the buffer
+            if span.cut_start < self._buf.start:  # its first samples are not in the buffer
                 self._next += 1
                 self._count += 1
                 self._prev_ok = False
                 continue
             t_prev = self._kp[self._next - 1] if self._prev_ok and self._next > 0 else None
-            out.append(self._fit(t_open, t_close, t_prev))
+            out.append(self._fit(span, t_prev))
             self._next += 1
             self._count += 1
             self._prev_ok = True
         self._trim()
         return out
 
-    def _fit(self, t_open: float, t_close: float, t_prev: float | None) -> Revolution:
-        fs = self.fs_hz
+    def _fit(self, span: RevolutionSpan, t_prev: float | None) -> Revolution:
         # Samples inside [t_open, t_close) are fitted; the one before t_open and the one at or after t_close
         # bound the phase interpolation.
-        a = math.ceil(t_open * fs - 1e-9)
-        b = math.ceil(t_close * fs - 1e-9)
-        lo, hi = a - 1 - self._k0, min(b + 1, self._k0 + self._buf.shape[1]) - self._k0
-        seg = self._buf[:, lo:hi]
-        t = (self._k0 + lo + np.arange(seg.shape[1])) / fs
-        phi = revolution_phase(t, t_open, t_close, t_prev)
-        inside = slice(1, 1 + (b - a))
-        fit = fit_revolution(seg[:, inside], phi[inside], self.n_harmonics)
-        res = np.empty((seg.shape[0], self.ppr))
-        for c in range(seg.shape[0]):
-            res[c] = np.interp(self._grid, phi, seg[c])
-        return Revolution(self._count, t_open, t_close, 60.0 / (t_close - t_open), fit, res)
+        cut = cut_revolution(self._buf, span, t_prev)
+        fit = fit_revolution(cut.inner, cut.inner_phase_rad, self.n_harmonics)
+        res = np.empty((cut.data.shape[0], self.ppr))
+        for c in range(cut.data.shape[0]):
+            res[c] = np.interp(self._grid, cut.phase_rad, cut.data[c])
+        return Revolution(self._count, span.t_open_s, span.t_close_s, 60.0 / (span.t_close_s - span.t_open_s),
+                          fit, res)
 
     def _trim(self) -> None:
         """Forget samples before the next revolution's opening and pulses before the one preceding it."""
@@ -163,12 +161,8 @@ class RevolutionTracker:
             drop = self._next - 1
             del self._kp[:drop]
             self._next -= drop
-        cut = 0
-        if self._next < len(self._kp):
-            keep_from = math.ceil(self._kp[self._next] * self.fs_hz - 1e-9) - 2
-            cut = keep_from - self._k0
+        if self._next < len(self._kp):  # from the sample before the one before the next opening pulse
+            keep_from = first_sample_at_or_after(self._kp[self._next], self.fs_hz) - 2
         else:  # no pulse to wait for: keep the last 2 s (a revolution at 60 rpm, half the rig's lowest)
-            cut = self._buf.shape[1] - int(2 * self.fs_hz)
-        if cut > 4096:
-            self._buf = self._buf[:, cut:].copy()
-            self._k0 += cut
+            keep_from = self._buf.end - int(2 * self.fs_hz)
+        self._buf.forget_before(max(keep_from, self._buf.start))
