@@ -49,6 +49,7 @@ def write_rig_bag(bag_dir: str | Path, profile: str = PROFILE, *, fs_hz: float =
     from rotor_rig.config import load_config
     from rotor_rig.diagnostics import Event
     from rotor_rig.probes import ProbeBlock, default_probes
+    from rotor_rig.rig import RigStats
     from rotor_rig.speed import RPM, SpeedProfile
 
     cfg = load_config()
@@ -100,8 +101,8 @@ def write_rig_bag(bag_dir: str | Path, profile: str = PROFILE, *, fs_hz: float =
             rpm = float(prof.omega(t_end) / RPM)
             put(topics.SPEED, t_end, _speed_msg(convert, t_end, rpm))
             if c % int(round(1 / chunk_s)) == 0:
-                put(topics.STATS, t_end, convert.sim_stats_to_msg(convert.time_msg(0), 5.0, 5.0, c + 1, 0,
-                                                                  t_end, 10 * c))
+                put(topics.STATS, t_end, convert.sim_stats_to_msg(
+                    RigStats(t_end, 5.0, 5.0, c + 1, 0, 10 * c), stamp=convert.time_msg(0)))
             near = abs(rpm - CRITICAL_RPM) < 50.0  # one resonance event, on the way up
             if open_event is None and near and not done:
                 open_event = Event("resonance", "disk2", t_end, None, 1.0, next_kp - 1, CRITICAL_RPM,

@@ -171,18 +171,27 @@ def rig_outputs_to_msgs(out: rig.RigOutputs) -> list[tuple[topics.Topic, object]
     return msgs
 
 
-def sim_stats_to_msg(stamp: Time, rtf: float, target_rtf: float, chunks: int, late: int, sim_t_s: float,
-                  steps: int, late_trajectories: int = 0, paused: bool = False, error: str = "",
-                  wall_stamp: Time | None = None, resets: int = 0) -> SimStats:
-    """``stamp``: the simulation time of the report (its sim_t_s); ``wall_stamp``: the wall-clock time."""
-    msg = SimStats(real_time_factor=float(rtf), target_real_time_factor=float(target_rtf), chunks=int(chunks),
-                   late_chunks=int(late), sim_time_s=float(sim_t_s), solver_steps=int(steps),
-                   late_trajectories=int(late_trajectories), paused=bool(paused), error=error,
-                   resets=int(resets))
-    msg.header.stamp = stamp
+def sim_stats_to_msg(stats: rig.RigStats, *, wall_stamp: Time | None = None,
+                     stamp: Time | None = None) -> SimStats:
+    """A run report as /rig/stats, stamped with the simulation time it reports (``stamp`` to override it);
+    ``wall_stamp``: the wall-clock time of the report."""
+    msg = SimStats(real_time_factor=float(stats.real_time_factor),
+                   target_real_time_factor=float(stats.target_real_time_factor), chunks=int(stats.chunks),
+                   late_chunks=int(stats.late_chunks), sim_time_s=float(stats.sim_t_s),
+                   solver_steps=int(stats.solver_steps), late_trajectories=int(stats.late_trajectories),
+                   paused=bool(stats.paused), error=stats.error, resets=int(stats.resets))
+    msg.header.stamp = stamp if stamp is not None else time_msg(s_to_ns(stats.sim_t_s))
     if wall_stamp is not None:
         msg.wall_stamp = wall_stamp
     return msg
+
+
+def sim_stats_from_msg(msg: SimStats) -> rig.RigStats:
+    """A /rig/stats message as the library's (the wall stamp left out)."""
+    return rig.RigStats(float(msg.sim_time_s), float(msg.real_time_factor),
+                        float(msg.target_real_time_factor), int(msg.chunks), int(msg.late_chunks),
+                        int(msg.solver_steps),
+                        int(msg.late_trajectories), bool(msg.paused), msg.error, int(msg.resets))
 
 
 def speed_command_from_msg(msg: SpeedCommandMsg, default_rate_rpm_per_s: float) -> LibSpeedCommand:

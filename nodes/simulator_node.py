@@ -25,7 +25,7 @@ from nodes.spin import run_node
 from rotor_rig.errors import RotorRigError
 from rotor_rig.model import build_model
 from rotor_rig.reduced_model import reduce_model
-from rotor_rig.rig import RigRunner
+from rotor_rig.rig import RigRunner, RigStats
 from rotor_rig.rig.pacing import Pacer
 
 MAX_CHUNKS_PER_TICK = 5  # catch-up limit, so a slow tick never starves the subscriptions
@@ -229,11 +229,11 @@ class SimulatorNode(Node):
     def _publish_stats(self) -> None:
         """SimStats stamped with the simulation time it reports, as every rig topic; wall time a field."""
         runner, t_sim = self.runner, self.runner.t_published_s
-        self.pub[topics.STATS.name].publish(convert.sim_stats_to_msg(
-            convert.time_msg(convert.s_to_ns(t_sim)), self.pacer.measured_rtf(time.monotonic(), t_sim),
-            self.pacer.rtf, runner.published, self.late, t_sim, runner.solver_steps, runner.late_trajectories,
-            self.paused or not runner.started or bool(self.awaited), runner.error,
-            wall_stamp=self.get_clock().now().to_msg(), resets=self.resets))
+        stats = RigStats(t_sim, self.pacer.measured_rtf(time.monotonic(), t_sim), self.pacer.rtf,
+                         runner.published, self.late, runner.solver_steps, runner.late_trajectories,
+                         self.paused or not runner.started or bool(self.awaited), runner.error, self.resets)
+        wall = self.get_clock().now().to_msg()
+        self.pub[topics.STATS.name].publish(convert.sim_stats_to_msg(stats, wall_stamp=wall))
 
 
 def _answer(response, success: bool, message: str):

@@ -6,7 +6,8 @@ the offline scenario writer alike, so a scenario bag holds what the rig would ha
 
 from .outputs import BearingState, GroundTruth, RigOutputs, RubContact, SpeedState, chunk_outputs
 from .runner import RigRunner, Splice
+from .stats import RigStats
 from .trajectory import SpeedTrajectory
 
-__all__ = ["BearingState", "GroundTruth", "RigOutputs", "RigRunner", "RubContact", "Splice", "SpeedState",
-           "SpeedTrajectory", "chunk_outputs"]
+__all__ = ["BearingState", "GroundTruth", "RigOutputs", "RigRunner", "RigStats", "RubContact", "Splice",
+           "SpeedState", "SpeedTrajectory", "chunk_outputs"]
