@@ -1,5 +1,5 @@
-"""`RigRunner` without ROS: trajectories spliced on time or late, ``stop_at_s``, the lookahead queue, and
-`chunk_outputs` against the simulator it reads."""
+"""`RigRunner` without ROS: trajectories spliced on time or late, ``stop_at_s``, the lookahead queue,
+`chunk_outputs` against the simulator it reads, and the `Pacer`'s schedule."""
 
 from __future__ import annotations
 
@@ -12,6 +12,7 @@ from rotor_rig.model import build_model
 from rotor_rig.probes import ProbeSetup
 from rotor_rig.reduced_model import reduce_model
 from rotor_rig.rig import RigRunner, SpeedTrajectory
+from rotor_rig.rig.pacing import Pacer
 from rotor_rig.solver.simulator import Simulator
 from rotor_rig.speed import RPM
 
@@ -118,3 +119,12 @@ def test_bad_initial_trajectory_does_not_start(machine) -> None:
     with pytest.raises(ConfigError, match="speed"):
         r.start(hold(-5.0))
     assert not r.started
+
+
+def test_pacer_schedules_each_chunk_at_its_last_sample() -> None:
+    p = Pacer(CHUNK_S, 2.0)  # twice real time: a 10-ms chunk every 5 ms
+    p.anchor(100.0, 7, 0.07)
+    assert p.due_s(7) == pytest.approx(100.005) and p.due_s(9) == pytest.approx(100.015)
+    assert not p.is_late(7, 100.0075) and p.is_late(7, 100.0076)  # half a period of slack
+    assert p.timer_period_ns() == 1_250_000 and Pacer(CHUNK_S, 0.0).timer_period_ns() == 0
+    assert p.measured_rtf(101.0, 2.07) == pytest.approx(2.0) and p.measured_rtf(101.0, 2.07) == 0.0
