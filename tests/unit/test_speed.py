@@ -71,7 +71,8 @@ def test_spliced_on_time_is_the_new_trajectory_and_keeps_the_past() -> None:
 
 def test_spliced_late_is_delayed_and_has_no_speed_step() -> None:
     old = SpeedProfile.from_knots([0.0, 2.0], np.array([1000.0, 2000.0]) * RPM)
-    new = old.spliced(1.2, [1.0, 2.0], np.array([1500.0, 2500.0]) * RPM)  # planned for 1.0 s, applied at 1.2 s
+    # Planned for 1.0 s, applied at 1.2 s.
+    new = old.spliced(1.2, [1.0, 2.0], np.array([1500.0, 2500.0]) * RPM)
     assert new.omega(1.2) == pytest.approx(old.omega(1.2), rel=1e-15)
     assert list(new.knots_t) == [0.0, 1.2, 2.2]
     assert new.omega(2.2) == pytest.approx(2500.0 * RPM)
