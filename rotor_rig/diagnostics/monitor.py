@@ -449,8 +449,9 @@ class Monitor:
                 p.reset()
                 continue
             self._clear_fault(p.name, t_open)
-            planes[p.name] = self._plane(p, fit.rows(p.ix, p.iy), x[[p.ix, p.iy]], cut.inner[[p.ix, p.iy]],
-                                         phase, rpm, t_open, rev)
+            pair = slice(p.ix, p.ix + 2) if p.iy == p.ix + 1 else [p.ix, p.iy]  # a view when adjacent
+            planes[p.name] = self._plane(p, fit.rows(p.ix, p.iy), x[pair], cut.inner[pair], phase, rpm,
+                                         t_open, rev)
             lines[p.name] = () if p.window is None else p.window.lines
         return Features(revolution=rev, t_start_s=t_open, t_end_s=t_close, speed_rpm=rpm,
                         probes=MappingProxyType(probes), planes=MappingProxyType(planes),

@@ -67,9 +67,9 @@ class RevolutionFit:
     pp: np.ndarray
     residual_rms: np.ndarray
 
-    def rows(self, *channels: int) -> RevolutionFit:
-        """The fit of the given channels only, in that order (copies)."""
-        c = list(channels)
+    def rows(self, first: int, second: int) -> RevolutionFit:
+        """The fit of two channels only, in that order (views when they are adjacent, else copies)."""
+        c = slice(first, first + 2) if second == first + 1 else [first, second]
         return RevolutionFit(amp=self.amp[c], phase_deg=self.phase_deg[c], vector=self.vector[c],
                              dc=self.dc[c], pp=self.pp[c], residual_rms=self.residual_rms[c])
 

@@ -95,4 +95,5 @@ class Detector(Protocol):
 
 def latch_events(pair: tuple[Event | None, Event | None]) -> list[Event]:
     """The events of a `Latch.update` result: the one raised, the one cleared, or none."""
-    return [e for e in pair if e is not None]
+    raised, cleared = pair
+    return [raised] if raised is not None else [cleared] if cleared is not None else []
