@@ -1,7 +1,8 @@
 """ViewerNode (``rig_viewer``): the running rig streamed live to Rerun through `rotor_rig.view.RigViewLogger`.
 
 It subscribes to /rig/probes, /rig/keyphasor, /rig/speed, /rig/stats and /rig/diagnostics/events and hands
-each message to the logger (`nodes.view_bridge.feed`), the same one ``rotor-rig view`` converts a bag with.
+each message, as a library object (`nodes.convert`), to the logger (`rotor_rig.view.feed.feed`), the same one
+``rotor-rig view`` converts a bag with.
 The logger sends columns every second of data; a steady-clock timer flushes them every ``flush_period_s``
 of wall time too, so a paused rig still shows its last data. Where the stream goes (at least one):
 
@@ -24,15 +25,26 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
 
-from nodes import topics
+from nodes import convert, topics
 from nodes.spin import run_node
-from nodes.view_bridge import FED_TOPICS, feed
 from rotor_rig.config import load_config
 from rotor_rig.probes import default_probes
+from rotor_rig.recording import EventMessage, SpeedReading
 from rotor_rig.view import RigViewLogger, ViewSettings, make_blueprint
+from rotor_rig.view.feed import feed
 from rotor_rig.view.web import free_port, grpc_url, start_web_viewer, stop, view_url
 
 SUBSCRIBER_DEPTH = 1000
+
+FED_TOPICS = (topics.PROBES, topics.KEYPHASOR, topics.SPEED, topics.STATS, topics.EVENTS)
+# Each fed topic's message as the library object the logger takes (`rotor_rig.view.feed.feed`).
+_TO_LIBRARY = {
+    topics.PROBES.name: convert.probe_block_from_msg,
+    topics.KEYPHASOR.name: convert.keyphasor_from_msg,
+    topics.SPEED.name: lambda msg: SpeedReading(convert.stamp_s(msg.header.stamp), float(msg.speed_rpm)),
+    topics.STATS.name: convert.sim_stats_from_msg,
+    topics.EVENTS.name: lambda msg: EventMessage(convert.condition_event_from_msg(msg), bool(msg.active)),
+}
 
 
 def _planes(names) -> list[str]:
@@ -79,14 +91,14 @@ class ViewerNode(Node):
         self.n = 0
         for t in FED_TOPICS:
             qos = QoSProfile(depth=max(t.qos.depth, SUBSCRIBER_DEPTH), durability=t.qos.durability)
-            self.create_subscription(t.msgtype, t.name, self._handler(t.name), qos)
+            self.create_subscription(t.msgtype, t.name, self._handler(t.name, _TO_LIBRARY[t.name]), qos)
         self.create_timer(flush_s, self._flush, clock=Clock(clock_type=ClockType.STEADY_TIME))
         where = ", ".join(x for x in (rrd and f"file {rrd}", connect and f"viewer {connect}") if x)
         self.get_logger().info(f"streaming {', '.join(t.name for t in FED_TOPICS)} to Rerun: {where}")
 
-    def _handler(self, topic: str):
+    def _handler(self, topic: str, to_library):
         def on_msg(msg) -> None:
-            feed(self.logger, topic, msg)
+            feed(self.logger, topic, to_library(msg))
             self.n += 1
             if topic == topics.PROBES.name and self.logger.layout is not None and self.planes is not None:
                 planes = [p.name for p in self.logger.layout.planes]

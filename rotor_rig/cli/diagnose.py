@@ -2,7 +2,7 @@
 
 It reads the bag's /rig/probes, /rig/keyphasor and /rig/speed (never /rig/ground_truth) and runs
 `rotor_rig.diagnostics.Monitor` over them in the order the live diagnostics node receives them
-(`nodes.bag_io.diagnose_recording`), so it finds the events the live node published. The configuration
+(`rotor_rig.recording.diagnose_recording`), so it finds the events the live node published. The configuration
 sets the monitor's levels and stator gap, as for the node: the one recorded in the bag
 (`rotor_rig.bag.rig.bag_config`), with ``--config`` / ``--set`` on top; a bag without one (old or foreign)
 uses the preset, after one warning line.
@@ -99,11 +99,10 @@ def table_lines(rep: dict[str, Any], monitor: Any) -> list[str]:
 
 def run(args: argparse.Namespace, cfg: RigConfig) -> int:
     """Read the bag, diagnose it, print the report."""
-    from nodes.bag_io import diagnose_recording, read_rig_bag
-
     from ..bag.rig import bag_config
+    from ..recording import diagnose_recording, read_recording
 
-    rec = read_rig_bag(args.bag)
+    rec = read_recording(args.bag)
     cfg = bag_config(rec.bag_dir, args.config, args.overrides,
                      warn=lambda text: print(f"rotor-rig diagnose: warning: {text}", file=sys.stderr))
     revolutions = 0

@@ -117,13 +117,12 @@ def score_one(bag: Path, scenario_json: Path | None, *, config_file: Path | None
     The configuration: the bag's recorded one, else ``scenario.json``'s overrides, else the preset (after a
     ``warn`` line); ``config_file`` and ``overrides`` on top.
     """
-    from nodes.bag_io import diagnose_recording, read_rig_bag
-
     from ..bag.rig import bag_config, read_machine
+    from ..recording import diagnose_recording, read_recording
 
     doc = _scenario_doc(scenario_json) if scenario_json is not None else None
     try:
-        rec = read_rig_bag(bag)
+        rec = read_recording(bag)
     except RotorRigError as e:
         if "no rig messages" in str(e):
             raise ConfigError("path", str(bag), f"a rig bag, not one with no rig messages ({e})") from None

@@ -1,16 +1,17 @@
 """``rotor-rig view BAG [--rrd FILE | --web] [--port N]``: a recorded run in Rerun.
 
 The recording (a run directory holding ``bag/``, a bag directory or an ``.mcap`` file) is read message by
-message (`nodes.view_bridge.stream_rig_bag`) into `rotor_rig.view.RigViewLogger`, the same logger the live
-viewer node feeds, and written as an ``.rrd`` with the rig's blueprint (`rotor_rig.view.make_blueprint`): by
-default ``view.rrd`` next to the bag directory. ``--web`` then serves it in Rerun's web viewer, bound to
-127.0.0.1 (the ``rerun`` binary of the rerun-sdk wheel), prints the URL and runs until Ctrl-C.
+message (`rotor_rig.view.recording.convert_recording`) into `rotor_rig.view.RigViewLogger`, the same logger
+the live viewer node feeds, and written as an ``.rrd`` with the rig's blueprint
+(`rotor_rig.view.make_blueprint`): by default ``view.rrd`` next to the bag directory. ``--web`` then serves
+it in Rerun's web viewer, bound to 127.0.0.1 (the ``rerun`` binary of the rerun-sdk wheel), prints the URL
+and runs until Ctrl-C.
 ``--diagnose`` runs the condition monitor over the recording and logs its events too (for a bag recorded
 without the diagnostics node). The design data (stator gap, bearing clearance) come from the configuration
 recorded in the bag (`rotor_rig.bag.rig.bag_config`), with ``--config`` / ``--set`` on top; a bag without one
 uses the preset, after a warning.
 
-rclpy and ``nodes`` are imported inside the command only: ``rotor_rig`` stays the ROS-free library.
+Nothing of ROS is needed: the bag is decoded by the library (`rotor_rig.recording`).
 """
 
 from __future__ import annotations
@@ -28,12 +29,10 @@ from ..errors import ConfigError, RotorRigError
 
 EXIT_OK, EXIT_INTERRUPTED = 0, 130
 DEFAULT_PORT = 9090
-WAVEFORM_BUDGET = 50_000  # display points per probe over a whole recording (min/max pairs)
-FLUSH_PERIOD_S = 10.0  # data time per batch of columns when converting (fewer, larger chunks)
+# The conversion's defaults as --help states them: rotor_rig.view.recording's (imported only when a view runs,
+# rerun and numba take seconds to load; tests/io/test_recording.py checks that the two agree).
+WAVEFORM_BUDGET = 50_000
 MIN_POINTS_PER_S = 300.0
-LONG_RECORDING_S = 60.0  # beyond it, orbits are drawn at most every ORBIT_PERIOD_S
-ORBIT_PERIOD_S = 0.1
-LONG_CASCADE_PERIOD_S = 30.0  # the cascade image of a long recording, every 30 s of data
 
 
 def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
@@ -55,87 +54,11 @@ def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser)
     p.set_defaults(func=cmd_view)
 
 
-def convert_bag(bag: Path, rrd: Path, cfg: RigConfig | None, *, diagnose: bool = False,
-                waveform_points_per_s: float | None = None) -> dict:
-    """Write the recording in ``bag`` as ``rrd``; returns counts and timings."""
-    import rerun as rr
-
-    from nodes import convert, topics
-    from nodes.view_bridge import bag_span_s, feed, stream_rig_bag
-
-    from ..view import RigViewLogger, ViewSettings, make_blueprint
-
-    t0 = time.perf_counter()
-    span = bag_span_s(bag)
-    kw: dict = {"flush_period_s": FLUSH_PERIOD_S}
-    fs = float(cfg.solver.probe_rate_hz) if cfg is not None else 25_600.0
-    if waveform_points_per_s is not None:
-        if not waveform_points_per_s > 0:
-            raise ConfigError("--waveform-points-per-s", waveform_points_per_s, "a rate > 0 (points/s)")
-        kw["waveform_points_per_s"] = float(waveform_points_per_s)
-    elif span is not None and span > 0:
-        kw["waveform_points_per_s"] = min(max(WAVEFORM_BUDGET / span, MIN_POINTS_PER_S), fs / 4)
-    if span is None or span > LONG_RECORDING_S:
-        kw.update(orbit_period_s=ORBIT_PERIOD_S, cascade_period_s=LONG_CASCADE_PERIOD_S)
-    settings = ViewSettings.from_config(cfg, **kw)
-    rrd.parent.mkdir(parents=True, exist_ok=True)
-    rec = rr.RecordingStream("rotor_rig", recording_id=f"rotor_rig:{bag.resolve()}")
-    monitor = tracker = None
-    if diagnose:
-        from nodes.diagnostics_node import EventTracker
-
-        from ..diagnostics import Monitor, MonitorConfig
-
-        monitor, tracker = Monitor(MonitorConfig.from_rig(cfg)), EventTracker()
-    n_msgs = 0
-    blueprint_sent = False
-    tmp = rrd.with_name(rrd.name + ".part")
-    rec.save(tmp)
-    logger = RigViewLogger(rec, cfg, settings)
-    monitored = (topics.PROBES.name, topics.KEYPHASOR.name, topics.SPEED.name)
-    try:
-        for topic, msg in stream_rig_bag(bag):
-            n_msgs += 1
-            if diagnose and topic == topics.EVENTS.name:
-                continue  # the monitor's own events replace the recorded ones
-            feed(logger, topic, msg)
-            if not blueprint_sent and logger.layout is not None:
-                planes = logger.layout.planes
-                names = {p.name: (logger.layout.names[p.ix], logger.layout.names[p.iy]) for p in planes}
-                rec.send_blueprint(make_blueprint([p.name for p in planes], names), make_active=True)
-                blueprint_sent = True
-            if monitor is not None and topic in monitored:
-                if topic == topics.PROBES.name:
-                    monitor.feed_block(convert.probe_block_from_msg(msg))
-                elif topic == topics.KEYPHASOR.name:
-                    monitor.feed_keyphasor(convert.keyphasor_from_msg(msg))
-                else:
-                    monitor.feed_speed(convert.stamp_s(msg.header.stamp), msg.speed_rpm)
-                for e, active in tracker.update(monitor.events):
-                    logger.feed_event(e, active)
-        if not blueprint_sent:
-            rec.send_blueprint(make_blueprint([]), make_active=True)
-        logger.flush()
-        rec.flush()
-    except BaseException:  # a bag that stops reading, Ctrl-C: no partial output left behind
-        rec.disconnect()
-        tmp.unlink(missing_ok=True)
-        raise
-    rec.disconnect()
-    if n_msgs == 0:
-        tmp.unlink(missing_ok=True)
-        raise RotorRigError(f"no rig messages in {bag}")
-    tmp.replace(rrd)
-    return {"bag_dir": str(bag), "rrd": str(rrd), "messages": n_msgs, "revolutions": logger.n_revolutions,
-            "samples_per_channel": logger.n_samples, "waveform_points": logger.n_waveform_points,
-            "orbits": logger.n_orbits, "wall_s": time.perf_counter() - t0,
-            "rrd_bytes": rrd.stat().st_size}
-
-
 def cmd_view(args: argparse.Namespace, cfg: RigConfig) -> int:
     from ..bag.reader import bag_topics, resolve_bag
     from ..bag.rig import bag_config
     from ..output_paths import check_output_file
+    from ..view.recording import convert_recording
 
     if not (0 <= args.port <= 65535):
         raise ConfigError("--port", args.port, "a TCP port in [0, 65535] (0: a free one)")
@@ -154,8 +77,8 @@ def cmd_view(args: argparse.Namespace, cfg: RigConfig) -> int:
                                 "--rrd")
     signal.signal(signal.SIGTERM, _interrupt)  # a SIGTERM stops the server as Ctrl-C does
     try:
-        info = convert_bag(bag, rrd, cfg, diagnose=args.diagnose,
-                           waveform_points_per_s=args.waveform_points_per_s)
+        info = convert_recording(bag, rrd, cfg, diagnose=args.diagnose,
+                                 waveform_points_per_s=args.waveform_points_per_s)
     except KeyboardInterrupt:
         print("rotor-rig: interrupted", file=sys.stderr)
         return EXIT_INTERRUPTED

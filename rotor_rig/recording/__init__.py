@@ -2,13 +2,13 @@
 into library objects, the summary of a ``rotor-rig run`` and the offline diagnosis of a recording.
 
 * :mod:`.topics`: the rig topics the reader knows, by name and type;
-* :mod:`.decode`: decoded CDR messages as library objects (`SpeedReading`, `StatsReading`, ...);
+* :mod:`.decode`: decoded CDR messages as library objects (`SpeedReading`, `EventMessage`, ...);
 * :mod:`.reader`: `RigRecording`, `read_recording` (one pass) and `stream_recording` (constant memory);
 * :mod:`.summary`: `run_summary`, what ``rotor-rig run`` reports about its bag;
 * :mod:`.diagnosis`: `feed_order` and `diagnose_recording`, the live diagnostics node's inputs replayed.
 """
 
-from .decode import EventMessage, SpeedReading, StatsReading, TruthReading
+from .decode import EventMessage, SpeedReading, TruthReading
 from .diagnosis import LIVE_KEYPHASOR_LATENCY_S, diagnose_recording, feed_order, monitor_config
 from .reader import RigRecording, read_recording, recording_span_s, stream_recording
 from .summary import run_summary
@@ -18,7 +18,6 @@ __all__ = [
     "EventMessage",
     "RigRecording",
     "SpeedReading",
-    "StatsReading",
     "TruthReading",
     "diagnose_recording",
     "feed_order",

@@ -15,14 +15,18 @@ import numpy as np
 
 from rotor_rig.diagnostics import Event
 from rotor_rig.probes import ProbeBlock
+from rotor_rig.rig.stats import RigStats
 
-__all__ = ["EventMessage", "SpeedReading", "StatsReading", "TruthReading", "event_message", "keyphasor_s",
-           "probe_block", "speed_reading", "stamp_ns", "stats_reading", "truth_reading"]
+__all__ = ["EventMessage", "SpeedReading", "TruthReading", "event_message", "keyphasor_s", "probe_block",
+           "speed_reading", "stamp_ns", "stats", "truth_reading"]
 
 
 @dataclass(frozen=True)
 class SpeedReading:
-    """One /rig/speed message: its stamp (s) and the speed it reports (rpm, as recorded)."""
+    """One /rig/speed message: its stamp (s) and the speed it reports (rpm, as recorded).
+
+    Not `rotor_rig.rig.SpeedState` (SI): the monitor and the view take rpm, and rpm -> rad/s -> rpm is not
+    exact to the bit, so the recorded number is kept as it is."""
 
     t_s: float
     speed_rpm: float
@@ -37,18 +41,6 @@ class TruthReading:
     in_contact: bool
     normal_force_n: float
     penetration_m: float
-
-
-@dataclass(frozen=True)
-class StatsReading:
-    """One /rig/stats report: simulation time (s), achieved and target real-time factor, and the late
-    counters (cumulative since the last reset)."""
-
-    sim_time_s: float
-    real_time_factor: float
-    target_real_time_factor: float
-    late_chunks: int
-    late_trajectories: int
 
 
 @dataclass(frozen=True)
@@ -99,10 +91,12 @@ def truth_reading(msg: dict[str, Any]) -> TruthReading:
                         max((r["penetration_m"] for r in rub), default=0.0))
 
 
-def stats_reading(msg: dict[str, Any]) -> StatsReading:
-    return StatsReading(float(msg["sim_time_s"]), float(msg["real_time_factor"]),
-                        float(msg["target_real_time_factor"]), int(msg["late_chunks"]),
-                        int(msg["late_trajectories"]))
+def stats(msg: dict[str, Any]) -> RigStats:
+    """A /rig/stats message as `rotor_rig.rig.RigStats` (the wall stamp left out)."""
+    return RigStats(float(msg["sim_time_s"]), float(msg["real_time_factor"]),
+                    float(msg["target_real_time_factor"]), int(msg["chunks"]), int(msg["late_chunks"]),
+                    int(msg["solver_steps"]), int(msg["late_trajectories"]), bool(msg["paused"]),
+                    msg["error"], int(msg["resets"]))
 
 
 def event_message(msg: dict[str, Any]) -> EventMessage:

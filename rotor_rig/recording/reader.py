@@ -23,9 +23,9 @@ from rotor_rig.bag.types import message_definition
 from rotor_rig.diagnostics import Event
 from rotor_rig.errors import BagError, RotorRigError
 from rotor_rig.probes import ProbeBlock
+from rotor_rig.rig.stats import RigStats
 
 from . import decode, topics
-from .decode import StatsReading
 
 __all__ = ["STREAMED_TOPICS", "RigRecording", "read_recording", "recording_span_s", "stream_recording"]
 
@@ -38,7 +38,7 @@ _TO_LIBRARY: dict[str, Callable[[dict[str, Any]], Any]] = {
     topics.KEYPHASOR: decode.keyphasor_s,
     topics.SPEED: decode.speed_reading,
     topics.GROUND_TRUTH: decode.truth_reading,
-    topics.STATS: decode.stats_reading,
+    topics.STATS: decode.stats,
     topics.EVENTS: decode.event_message,
 }
 
@@ -68,7 +68,7 @@ class RigRecording:
         ``clear_s``), ordered as `Monitor.events`; empty when the node did not run.
     event_messages : list of (Event, bool)
         Every ConditionEvent message in recorded order, with its ``active`` flag.
-    last_stats : StatsReading or None
+    last_stats : rotor_rig.rig.RigStats or None
         The last /rig/stats report (in log-time order), None when there is none.
     topic_counts : dict of str to int
         Messages per topic in the bag, in the order the topics first appear.
@@ -85,7 +85,7 @@ class RigRecording:
     truth_penetration_m: np.ndarray = field(default_factory=lambda: np.empty(0))
     events: list[Event] = field(default_factory=list)
     event_messages: list[tuple[Event, bool]] = field(default_factory=list)
-    last_stats: StatsReading | None = None
+    last_stats: RigStats | None = None
     topic_counts: dict[str, int] = field(default_factory=dict)
 
     @property
@@ -193,7 +193,8 @@ def stream_recording(path: str | os.PathLike[str],
     memory).
 
     The objects: a `ProbeBlock` (/rig/probes), a keyphasor instant in s (/rig/keyphasor), a `SpeedReading`
-    (/rig/speed), a `TruthReading` (/rig/ground_truth), a `StatsReading` (/rig/stats) and an `EventMessage`
+    (/rig/speed), a `TruthReading` (/rig/ground_truth), a `rotor_rig.rig.RigStats` (/rig/stats) and an
+    `EventMessage`
     (/rig/diagnostics/events).
 
     Raises

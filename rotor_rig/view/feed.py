@@ -17,8 +17,9 @@ FED_TOPICS = (topics.PROBES, topics.KEYPHASOR, topics.SPEED, topics.STATS, topic
 
 def feed(logger: RigViewLogger, topic: str, item: Any) -> None:
     """Hand one message's library object to the logger: a `ProbeBlock` (/rig/probes), a keyphasor instant
-    in s (/rig/keyphasor), a `rotor_rig.recording.SpeedReading` (/rig/speed), a `StatsReading` (/rig/stats)
-    or an `EventMessage` (/rig/diagnostics/events); other topics are ignored."""
+    in s (/rig/keyphasor), a `rotor_rig.recording.SpeedReading` (/rig/speed), a `rotor_rig.rig.RigStats`
+    (/rig/stats) or a `rotor_rig.recording.EventMessage` (/rig/diagnostics/events); other topics are
+    ignored."""
     if topic == topics.PROBES:
         logger.feed_block(item)
     elif topic == topics.KEYPHASOR:
@@ -26,6 +27,6 @@ def feed(logger: RigViewLogger, topic: str, item: Any) -> None:
     elif topic == topics.SPEED:
         logger.feed_speed(item.t_s, item.speed_rpm)
     elif topic == topics.STATS:
-        logger.feed_stats(item.sim_time_s, item.real_time_factor, item.target_real_time_factor)
+        logger.feed_stats(item.sim_t_s, item.real_time_factor, item.target_real_time_factor)
     elif topic == topics.EVENTS:
         logger.feed_event(item.event, item.active)

@@ -16,7 +16,7 @@ from .blueprint import make_blueprint
 from .feed import feed
 from .logger import RigViewLogger, ViewSettings
 
-__all__ = ["LONG_RECORDING_S", "WAVEFORM_BUDGET", "convert_recording"]
+__all__ = ["LONG_RECORDING_S", "MIN_POINTS_PER_S", "WAVEFORM_BUDGET", "convert_recording"]
 
 WAVEFORM_BUDGET = 50_000  # display points per probe over a whole recording (min/max pairs)
 FLUSH_PERIOD_S = 10.0  # data time per batch of columns when converting (fewer, larger chunks)

@@ -28,12 +28,12 @@ from rotor_rig.bag import BagWriter  # noqa: E402
 from rotor_rig.recording import (  # noqa: E402
     EventMessage,
     SpeedReading,
-    StatsReading,
     read_recording,
     run_summary,
     stream_recording,
     topics,
 )
+from rotor_rig.rig import RigStats  # noqa: E402
 
 
 def test_topic_table_agrees_with_the_nodes() -> None:
@@ -98,7 +98,7 @@ def test_read_recording_gives_library_objects(bag: Path) -> None:
     np.testing.assert_array_equal(rec.speed_rpm, [3000.0, 3000.0 + 1 / 3, 3000.0 + 2 / 3])
     np.testing.assert_array_equal(rec.truth_in_contact, [False, False, True])
     np.testing.assert_array_equal(rec.truth_normal_force_n, [0.0, 1.5, 3.0])
-    assert rec.last_stats == StatsReading(0.03, 2.5, 0.0, 4, 1)
+    assert rec.last_stats == RigStats(0.03, 2.5, 0.0, 0, 4, 0, 1)
     assert [a for _, a in rec.event_messages] == [True, False]
     (e,) = rec.events
     assert (e.clear_s, e.order, e.value, e.revolution) == (0.02, None, 1.25, 3)
@@ -119,7 +119,15 @@ def test_run_summary_from_the_same_pass(bag: Path) -> None:
 
 def test_stream_recording_in_log_time_order(bag: Path) -> None:
     items = list(stream_recording(bag))
-    assert {type(v) for _, v in items} >= {SpeedReading, StatsReading, EventMessage, float}
+    assert {type(v) for _, v in items} >= {SpeedReading, RigStats, EventMessage, float}
     blocks = [v.first_sample_index for t, v in items if t == topics.PROBES]
     assert blocks == [0, 256, 512]  # log-time order, not file order
     assert not any(t == topics.GROUND_TRUTH for t, _ in items)
+
+
+def test_view_help_states_the_converters_defaults() -> None:
+    from rotor_rig.cli import view as cli_view
+    from rotor_rig.view import recording as view_recording
+
+    assert cli_view.WAVEFORM_BUDGET == view_recording.WAVEFORM_BUDGET
+    assert cli_view.MIN_POINTS_PER_S == view_recording.MIN_POINTS_PER_S

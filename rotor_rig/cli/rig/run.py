@@ -10,18 +10,17 @@ import random
 import sys
 import time
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ...bag.reader import committed_counts
 from ...config import RigConfig
 from ...errors import RotorRigError
-from . import (
+from .._common import EXIT_ERROR, EXIT_INTERRUPTED, EXIT_OK, check_domain
+from .options import check_profile, check_rtf, prepare_run_dir, profile_text, write_profile
+from .ros import (
     CHUNK_S,
     DIAGNOSTICS,
     DRAIN_TIMEOUT_S,
-    EXIT_ERROR,
-    EXIT_INTERRUPTED,
-    EXIT_OK,
     MODULES,
     READY_TIMEOUT_S,
     RECORDER,
@@ -29,44 +28,41 @@ from . import (
     SPEED,
     STALL_TIMEOUT_S,
     STATS_PERIOD_S,
-    _check_domain,
-    _check_rtf,
-    _missing,
-    _node_params,
-    _Rig,
-    _ros_init,
-    _run_dir,
-    _sigterm_as_interrupt,
-    _TerminatedError,
-    check_profile,
-    profile_text,
-    write_profile,
+    RigWatcher,
+    TerminatedError,
+    graph_gaps,
+    node_params,
+    ros_init,
+    sigterm_as_interrupt,
 )
+
+if TYPE_CHECKING:
+    from ...recording import RigRecording
 
 # ----------------------------------------------------------------------------------------------------------
 # rotor-rig run
 
 
-def run(args: argparse.Namespace, cfg: RigConfig) -> int:
+def run_rig_job(args: argparse.Namespace, cfg: RigConfig) -> int:
     """The main job (module docstring)."""
-    rtf = _check_rtf(args.rtf)
-    _check_domain(args.domain_id)
+    rtf = check_rtf(args.rtf)
+    check_domain(args.domain_id)
     text = profile_text(args.profile)
     duration = check_profile(text, cfg)
-    run_dir = _run_dir(args.out, "--out")
+    run_dir = prepare_run_dir(args.out, "--out")
     bag_dir = run_dir / "bag"
-    _sigterm_as_interrupt()
+    sigterm_as_interrupt()
 
     from nodes.supervisor import Supervisor
 
     sup = Supervisor(run_dir / "logs", args.domain_id)
-    rclpy = _ros_init(args.domain_id)
+    rclpy = ros_init(args.domain_id)
     node = rclpy.create_node(f"rotor_rig_run_{random.SystemRandom().randrange(16**6):06x}")
     t_start = time.monotonic()
     timing: dict[str, float] = {}
     try:
-        rig = _Rig(sup, node, rclpy)
-        common = _node_params(args)
+        rig = RigWatcher(sup, node, rclpy)
+        common = node_params(args)
         sup.start(RECORDER, MODULES[RECORDER], {**common, "bag_dir": str(bag_dir), "use_sim_time": True})
         awaited = [RECORDER]
         if args.live_diagnostics:
@@ -79,7 +75,7 @@ def run(args: argparse.Namespace, cfg: RigConfig) -> int:
         _run_profile(rig, bag_dir, duration, rtf, timing)
         _drain(rig, bag_dir, duration)
         codes = sup.stop()
-    except (KeyboardInterrupt, _TerminatedError):
+    except (KeyboardInterrupt, TerminatedError):
         sup.stop()
         print(f"rotor-rig: interrupted; the bag so far is in {bag_dir}", file=sys.stderr)
         return EXIT_INTERRUPTED
@@ -95,8 +91,13 @@ def run(args: argparse.Namespace, cfg: RigConfig) -> int:
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
-    summary = summarize_bag(bag_dir)
-    summary["diagnosis"] = _diagnose(bag_dir, cfg)
+    from nodes import topics
+
+    from ...recording import read_recording, run_summary
+
+    rec = read_recording(bag_dir)  # one pass serves the summary and the diagnosis
+    summary = run_summary(rec, [t.name for t in topics.RECORDED])
+    summary["diagnosis"] = _diagnose(rec, cfg)
     summary.update(run_dir=str(run_dir), bag_dir=str(bag_dir), profile=text, profile_duration_s=duration,
                    target_rtf=rtf, wall_s=timing["wall_s"], total_wall_s=time.monotonic() - t_start,
                    exit_codes=codes)
@@ -127,7 +128,8 @@ def run(args: argparse.Namespace, cfg: RigConfig) -> int:
     return EXIT_OK
 
 
-def _run_profile(rig: _Rig, bag_dir: Path, duration: float, rtf: float, timing: dict[str, float]) -> None:
+def _run_profile(rig: RigWatcher, bag_dir: Path, duration: float, rtf: float,
+                 timing: dict[str, float]) -> None:
     """Wait for the rig, resume, follow the sim time to the profile's end (where the simulator pauses itself:
     its ``stop_at_s``)."""
     from std_srvs.srv import Trigger
@@ -144,7 +146,7 @@ def _run_profile(rig: _Rig, bag_dir: Path, duration: float, rtf: float, timing: 
     state = {"missing": ["the graph"]}
 
     def ready() -> bool:
-        state["missing"] = _missing(node, need_subs, need_pubs, rig.clients)
+        state["missing"] = graph_gaps(node, need_subs, need_pubs, rig.clients)
         return not state["missing"]
 
     rig.spin_until(ready, READY_TIMEOUT_S, lambda: "the rig: " + ", ".join(state["missing"]))
@@ -184,7 +186,7 @@ def _run_profile(rig: _Rig, bag_dir: Path, duration: float, rtf: float, timing: 
         bar.close()
 
 
-def _drain(rig: _Rig, bag_dir: Path, duration: float) -> None:
+def _drain(rig: RigWatcher, bag_dir: Path, duration: float) -> None:
     """Wait until the bag holds every message of each chunk the simulator published (its final
     SimStats.chunks): the probe block, /clock, /rig/speed and /rig/ground_truth. A busy recorder works
     through its subscriptions unevenly, so one topic can trail the others by seconds."""
@@ -205,14 +207,12 @@ def _drain(rig: _Rig, bag_dir: Path, duration: float) -> None:
         rig.rclpy.spin_once(rig.node, timeout_sec=0.2)  # a poll rate: the bag commits once a second
 
 
-def _diagnose(bag_dir: Path, cfg: RigConfig) -> dict[str, Any]:
+def _diagnose(rec: RigRecording, cfg: RigConfig) -> dict[str, Any]:
     """The diagnostics run on the recording (`rotor-rig diagnose`'s report): the same code as the live node,
     over every recorded sample whatever the host's load."""
-    from nodes.bag_io import diagnose_recording, read_rig_bag
-
+    from ...recording import diagnose_recording
     from ..diagnose import report
 
-    rec = read_rig_bag(bag_dir)
     revolutions = 0
 
     def count(features: list) -> None:
@@ -220,73 +220,6 @@ def _diagnose(bag_dir: Path, cfg: RigConfig) -> dict[str, Any]:
         revolutions += len(features)
 
     return report(rec, diagnose_recording(rec, cfg, on_features=count), revolutions)
-
-
-def summarize_bag(bag_dir: Path) -> dict[str, Any]:
-    """Read the bag back with ``mcap`` (and rclpy's deserializer) and summarise it."""
-    from mcap.reader import make_reader
-    from rclpy.serialization import deserialize_message
-    from rotor_rig_msgs.msg import ConditionEvent, GroundTruth, ProbeBlock, SimStats, SpeedState
-
-    from nodes import topics
-    from nodes.bag_io import rig_bag_files
-
-    files = rig_bag_files(bag_dir)
-    counts: dict[str, int] = {t.name: 0 for t in topics.RECORDED}
-    first_idx: list[int] = []
-    n_per: list[int] = []
-    fs = 0.0
-    speeds: list[float] = []
-    contact = n_truth = 0
-    last_stats = None
-    events: dict[tuple[str, str, float], dict[str, Any]] = {}  # the diagnostics node's, in their last state
-    for path in files:
-        with path.open("rb") as f:
-            for _schema, channel, message in make_reader(f).iter_messages(log_time_order=True):
-                topic = channel.topic
-                counts[topic] = counts.get(topic, 0) + 1
-                if topic == topics.PROBES.name:
-                    b = deserialize_message(message.data, ProbeBlock)
-                    first_idx.append(int(b.first_sample_index))
-                    n_per.append(int(b.samples_per_channel))
-                    fs = float(b.sample_rate_hz)
-                elif topic == topics.SPEED.name:
-                    speeds.append(deserialize_message(message.data, SpeedState).speed_rpm)
-                elif topic == topics.GROUND_TRUTH.name:
-                    g = deserialize_message(message.data, GroundTruth)
-                    n_truth += 1
-                    contact += any(r.in_contact for r in g.rub)
-                elif topic == topics.STATS.name:
-                    last_stats = deserialize_message(message.data, SimStats)
-                elif topic == topics.EVENTS.name:
-                    e = deserialize_message(message.data, ConditionEvent)
-                    events[(e.condition, e.probe, e.onset_s)] = {
-                        "condition": e.condition, "probe": e.probe, "onset_s": e.onset_s,
-                        "clear_s": None if math.isnan(e.clear_s) else e.clear_s,
-                        "order": None if math.isnan(e.order) else e.order}
-    order = sorted(range(len(first_idx)), key=first_idx.__getitem__)
-    idx = [first_idx[i] for i in order]
-    n = [n_per[i] for i in order]
-    gaps = sum(1 for i in range(len(idx) - 1) if idx[i] + n[i] != idx[i + 1])
-    span = (idx[-1] + n[-1] - idx[0]) / fs if idx and fs > 0 else 0.0
-    per_chunk = (topics.CLOCK.name, topics.SPEED.name, topics.GROUND_TRUTH.name)
-    return {
-        "messages": counts,
-        # Once per chunk like the probe blocks; fewer means a keep-last writer overwrote what the recorder
-        # had not yet taken (a loaded host).
-        "messages_missing": {t: max(0, len(idx) - counts.get(t, 0)) for t in per_chunk},
-        "probe_blocks": len(idx),
-        "probes_contiguous": bool(idx) and gaps == 0,
-        "probe_gaps": gaps,
-        "probe_first_sample_index": idx[0] if idx else None,
-        "sim_duration_s": span,
-        "speed_min_rpm": min(speeds) if speeds else None,
-        "speed_max_rpm": max(speeds) if speeds else None,
-        "rub_contact_fraction": contact / n_truth if n_truth else None,
-        "late_chunks": int(last_stats.late_chunks) if last_stats is not None else None,
-        "late_trajectories": int(last_stats.late_trajectories) if last_stats is not None else None,
-        "events": sorted(events.values(), key=lambda e: (e["onset_s"], e["condition"], e["probe"])),
-    }
 
 
 def summary_lines(s: dict[str, Any]) -> list[str]:
