@@ -24,6 +24,7 @@ from matplotlib.image import imread
 
 import rotor_rig
 from rotor_rig import cli
+from rotor_rig.cli import _common, analysis
 from rotor_rig.simulate import ARRAY_FIELDS, load_npz
 
 SHORT_RUN = ["--speed-rpm", "5200", "--duration-s", "0.2", "--transient-revs", "20"]
@@ -214,8 +215,9 @@ def test_run_default_writes_a_recording(capsys: pytest.CaptureFixture[str], tmp_
 def test_run_directories_never_collide(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     # Two runs started in the same second get distinct directories.
     fixed = datetime.datetime(2025, 3, 1, 12, 30, 5)
-    monkeypatch.setattr(cli, "_dt", types.SimpleNamespace(datetime=types.SimpleNamespace(now=lambda: fixed)))
-    first, second = cli._new_run_dir(tmp_path / "rec"), cli._new_run_dir(tmp_path / "rec")
+    clock = types.SimpleNamespace(datetime=types.SimpleNamespace(now=lambda: fixed))
+    monkeypatch.setattr(_common, "_dt", clock)
+    first, second = _common.new_run_dir(tmp_path / "rec"), _common.new_run_dir(tmp_path / "rec")
     assert (first.name, second.name) == ("20250301-123005", "20250301-123005-2")
     assert first.is_dir() and second.is_dir()
 
@@ -386,7 +388,7 @@ def test_keyboard_interrupt_exits_130(capsys: pytest.CaptureFixture[str],
     def interrupted(*_: object) -> int:
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(cli, "_cmd_modes", interrupted)
+    monkeypatch.setattr(analysis, "list_modes", interrupted)
     code, _, err = run(capsys, "modes", "--speed-rpm", "5200")
     assert code == 130
     assert err.count("\n") == 1 and "Traceback" not in err

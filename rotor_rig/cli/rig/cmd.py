@@ -12,17 +12,8 @@ from typing import Any
 
 from ...config import RigConfig
 from ...errors import ConfigError, RotorRigError
-from . import (
-    EXIT_DIVERGED,
-    EXIT_INTERRUPTED,
-    EXIT_OK,
-    EXIT_USAGE,
-    SIMULATOR,
-    SPEED,
-    _check_domain,
-    _domain_text,
-    _ros_init,
-)
+from .._common import EXIT_DIVERGED, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, check_domain
+from .ros import SIMULATOR, SPEED, domain_text, ros_init
 
 # ----------------------------------------------------------------------------------------------------------
 # rotor-rig cmd
@@ -32,15 +23,15 @@ SERVICES = {"pause": "/rig/pause", "resume": "/rig/resume", "step": "/rig/step_c
             "reset-sim": "/rig/reset"}
 
 
-def run(args: argparse.Namespace, cfg: RigConfig) -> int:  # noqa: ARG001
+def send_rig_command(args: argparse.Namespace, cfg: RigConfig) -> int:  # noqa: ARG001
     """Send the command, print the answer (module docstring)."""
-    _check_domain(args.domain_id)
+    check_domain(args.domain_id)
     if not (math.isfinite(args.timeout) and args.timeout > 0):
         raise ConfigError("--timeout", args.timeout, "a time > 0 (s)")
     name = args.rig_command
     if name == "step" and not 1 <= args.count <= 100_000:
         raise ConfigError("N", args.count, "a number of chunks in [1, 100000]")
-    rclpy = _ros_init(args.domain_id)
+    rclpy = ros_init(args.domain_id)
     node = rclpy.create_node(f"rotor_rig_cmd_{random.SystemRandom().randrange(16**6):06x}")
     try:
         if name in SERVICES:
@@ -64,7 +55,7 @@ def _spin_for(rclpy: Any, node: Any, cond: Callable[[], bool], deadline: float) 
 
 def _no_answer(what: str, args: argparse.Namespace) -> RotorRigError:
     return RotorRigError(f"no answer from {what} within {args.timeout:g} s on ROS_DOMAIN_ID "
-                         f"{_domain_text(args.domain_id)}: is the rig up (rotor-rig up)?")
+                         f"{domain_text(args.domain_id)}: is the rig up (rotor-rig up)?")
 
 
 def _call_service(rclpy: Any, node: Any, args: argparse.Namespace) -> int:

@@ -15,13 +15,12 @@ from typing import TYPE_CHECKING, Any
 from ...bag.reader import committed_counts
 from ...config import RigConfig
 from ...errors import RotorRigError
-from . import (
+from .._common import EXIT_ERROR, EXIT_INTERRUPTED, EXIT_OK, check_domain
+from .options import check_profile, check_rtf, prepare_run_dir, profile_text, write_profile
+from .ros import (
     CHUNK_S,
     DIAGNOSTICS,
     DRAIN_TIMEOUT_S,
-    EXIT_ERROR,
-    EXIT_INTERRUPTED,
-    EXIT_OK,
     MODULES,
     READY_TIMEOUT_S,
     RECORDER,
@@ -29,18 +28,12 @@ from . import (
     SPEED,
     STALL_TIMEOUT_S,
     STATS_PERIOD_S,
-    _check_domain,
-    _check_rtf,
-    _missing,
-    _node_params,
-    _Rig,
-    _ros_init,
-    _run_dir,
-    _sigterm_as_interrupt,
-    _TerminatedError,
-    check_profile,
-    profile_text,
-    write_profile,
+    RigWatcher,
+    TerminatedError,
+    graph_gaps,
+    node_params,
+    ros_init,
+    sigterm_as_interrupt,
 )
 
 if TYPE_CHECKING:
@@ -50,26 +43,26 @@ if TYPE_CHECKING:
 # rotor-rig run
 
 
-def run(args: argparse.Namespace, cfg: RigConfig) -> int:
+def run_rig_job(args: argparse.Namespace, cfg: RigConfig) -> int:
     """The main job (module docstring)."""
-    rtf = _check_rtf(args.rtf)
-    _check_domain(args.domain_id)
+    rtf = check_rtf(args.rtf)
+    check_domain(args.domain_id)
     text = profile_text(args.profile)
     duration = check_profile(text, cfg)
-    run_dir = _run_dir(args.out, "--out")
+    run_dir = prepare_run_dir(args.out, "--out")
     bag_dir = run_dir / "bag"
-    _sigterm_as_interrupt()
+    sigterm_as_interrupt()
 
     from nodes.supervisor import Supervisor
 
     sup = Supervisor(run_dir / "logs", args.domain_id)
-    rclpy = _ros_init(args.domain_id)
+    rclpy = ros_init(args.domain_id)
     node = rclpy.create_node(f"rotor_rig_run_{random.SystemRandom().randrange(16**6):06x}")
     t_start = time.monotonic()
     timing: dict[str, float] = {}
     try:
-        rig = _Rig(sup, node, rclpy)
-        common = _node_params(args)
+        rig = RigWatcher(sup, node, rclpy)
+        common = node_params(args)
         sup.start(RECORDER, MODULES[RECORDER], {**common, "bag_dir": str(bag_dir), "use_sim_time": True})
         awaited = [RECORDER]
         if args.live_diagnostics:
@@ -82,7 +75,7 @@ def run(args: argparse.Namespace, cfg: RigConfig) -> int:
         _run_profile(rig, bag_dir, duration, rtf, timing)
         _drain(rig, bag_dir, duration)
         codes = sup.stop()
-    except (KeyboardInterrupt, _TerminatedError):
+    except (KeyboardInterrupt, TerminatedError):
         sup.stop()
         print(f"rotor-rig: interrupted; the bag so far is in {bag_dir}", file=sys.stderr)
         return EXIT_INTERRUPTED
@@ -135,7 +128,8 @@ def run(args: argparse.Namespace, cfg: RigConfig) -> int:
     return EXIT_OK
 
 
-def _run_profile(rig: _Rig, bag_dir: Path, duration: float, rtf: float, timing: dict[str, float]) -> None:
+def _run_profile(rig: RigWatcher, bag_dir: Path, duration: float, rtf: float,
+                 timing: dict[str, float]) -> None:
     """Wait for the rig, resume, follow the sim time to the profile's end (where the simulator pauses itself:
     its ``stop_at_s``)."""
     from std_srvs.srv import Trigger
@@ -152,7 +146,7 @@ def _run_profile(rig: _Rig, bag_dir: Path, duration: float, rtf: float, timing: 
     state = {"missing": ["the graph"]}
 
     def ready() -> bool:
-        state["missing"] = _missing(node, need_subs, need_pubs, rig.clients)
+        state["missing"] = graph_gaps(node, need_subs, need_pubs, rig.clients)
         return not state["missing"]
 
     rig.spin_until(ready, READY_TIMEOUT_S, lambda: "the rig: " + ", ".join(state["missing"]))
@@ -192,7 +186,7 @@ def _run_profile(rig: _Rig, bag_dir: Path, duration: float, rtf: float, timing: 
         bar.close()
 
 
-def _drain(rig: _Rig, bag_dir: Path, duration: float) -> None:
+def _drain(rig: RigWatcher, bag_dir: Path, duration: float) -> None:
     """Wait until the bag holds every message of each chunk the simulator published (its final
     SimStats.chunks): the probe block, /clock, /rig/speed and /rig/ground_truth. A busy recorder works
     through its subscriptions unevenly, so one topic can trail the others by seconds."""
