@@ -16,7 +16,7 @@ import numpy as np
 from ..signal.spectrum import dominant_lines, full_spectrum
 from .order_tracking import centerline
 
-__all__ = ["Line", "find_lines", "orbit_xy", "pair_full_spectrum"]
+__all__ = ["Line", "find_lines", "orbit_xy", "pair_full_spectrum", "pair_to_xy"]
 
 Direction = Literal["forward", "reverse"]
 
@@ -45,6 +45,17 @@ def orbit_xy(d_x: np.ndarray, d_y: np.ndarray, angle_x_deg: float, angle_y_deg: 
     """Shaft x, y (m) from the readings of an X/Y probe pair (any shape), by `centerline`'s 2×2 solve."""
     (xx, xy), (yx, yy) = _pair_inverse(float(angle_x_deg), float(angle_y_deg))
     return xx * d_x + xy * d_y, yx * d_x + yy * d_y
+
+
+def pair_to_xy(angle_x_deg: float, angle_y_deg: float) -> np.ndarray:
+    """The 2×2 matrix of `orbit_xy`: shaft (x, y) = ``pair_to_xy(a_x, a_y) @ (d_x, d_y)``; ValueError for
+    parallel probes.
+
+    >>> np.round(pair_to_xy(0.0, 90.0), 12) + 0.0
+    array([[1., 0.],
+           [0., 1.]])
+    """
+    return np.array(_pair_inverse(float(angle_x_deg), float(angle_y_deg)))
 
 
 @lru_cache(maxsize=64)

@@ -2,7 +2,8 @@
 
 A plane is a pair of channels named ``<plane>_x`` and ``<plane>_y`` (`rotor_rig.probes.probe_planes`).
 The orbit is drawn in the rig frame (x horizontal, y up, µm) from the pair's readings by the 2×2 solve of
-`rotor_rig.diagnostics.centerline`; Rerun's 2-D views point y down, so drawn points are ``(x, -y)``.
+`rotor_rig.diagnostics.centerline` (`rotor_rig.diagnostics.spectra.pair_to_xy`, the matrix of the monitor's
+orbits); Rerun's 2-D views point y down, so drawn points are ``(x, -y)``.
 """
 
 from __future__ import annotations
@@ -11,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from rotor_rig.diagnostics.spectra import pair_to_xy
 from rotor_rig.probes import ProbeBlock, probe_planes, reading_m
 
 __all__ = ["Plane", "ViewLayout", "UM"]
@@ -70,13 +72,13 @@ class ViewLayout:
         ``brg*``, the rub gap to ``rub_plane``."""
         planes = []
         for base, i, j in probe_planes(block.names):
-            ax, ay = np.radians(block.angles_deg[i]), np.radians(block.angles_deg[j])
-            fwd = np.array([[np.cos(ax), np.sin(ax)], [np.cos(ay), np.sin(ay)]])  # (d_x, d_y) = fwd @ (x, y)
-            if abs(np.linalg.det(fwd)) < 1e-6:
+            try:
+                to_xy = pair_to_xy(block.angles_deg[i], block.angles_deg[j])
+            except ValueError:  # parallel probes: no orbit
                 continue
             clearance = (bearing_clearance_m if base.startswith("brg")
                          else rub_clearance_m if base == rub_plane else None)
-            planes.append(Plane(base, i, j, np.linalg.inv(fwd), clearance))
+            planes.append(Plane(base, i, j, to_xy, clearance))
         return ViewLayout(tuple(block.names), tuple(planes), block.units)
 
     @staticmethod
