@@ -33,6 +33,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from bench.ros_domain import claimed_domain
 from rotor_rig.bag.reader import committed_counts
 
 SPEED_RPM = 3750.0
@@ -222,7 +223,8 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m bench rig", description=__doc__.splitlines()[0])
     ap.add_argument("--duration", type=float, default=60.0, help="real-time window (s), default 60")
     ap.add_argument("--ff-seconds", type=float, default=10.0, help="wall seconds per fast-forward factor")
-    ap.add_argument("--domain-id", type=int, default=int(os.environ.get("ROS_DOMAIN_ID", "73")))
+    ap.add_argument("--domain-id", type=int, default=None,
+                    help="ROS_DOMAIN_ID of the rig (default: a free one of 1..101, claimed as the tests do)")
     ap.add_argument("--quick", action="store_true", help="10-s real-time window, 4-s fast-forward steps")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
@@ -230,13 +232,13 @@ def main(argv: list[str] | None = None) -> int:
         args.duration, args.ff_seconds = 10.0, 4.0
     base = library_rtf()
     out: dict = {"speed_rpm": SPEED_RPM, "library_rtf": base, "cases": []}
-    with tempfile.TemporaryDirectory(prefix="rig_bench_") as tmp:
+    with tempfile.TemporaryDirectory(prefix="rig_bench_") as tmp, claimed_domain(args.domain_id) as domain:
         work = Path(tmp)
-        rt = run_case(1.0, args.duration, args.domain_id, work)
+        rt = run_case(1.0, args.duration, domain, work)
         out["cases"].append(rt)
         sustainable = 1.0 if rt["gaps"] == 0 else 0.0
         for rtf in LADDER:
-            r = run_case(rtf, args.ff_seconds, args.domain_id, work)
+            r = run_case(rtf, args.ff_seconds, domain, work)
             out["cases"].append(r)
             ok = abs(r["rtf"] / rtf - 1) <= 0.02 and r["gaps"] == 0 \
                 and r["blocks_in_bag"] == r["chunks_published"] \
@@ -244,7 +246,7 @@ def main(argv: list[str] | None = None) -> int:
             if not ok:
                 break
             sustainable = rtf
-        asap = run_case(0.0, args.ff_seconds, args.domain_id, work)
+        asap = run_case(0.0, args.ff_seconds, domain, work)
         out["cases"].append(asap)
     out["sustainable_rtf"] = sustainable
     if args.json:

@@ -30,6 +30,7 @@ import time
 from pathlib import Path
 
 from bench.rig_realtime import stall_probe_result, start_stall_probe
+from bench.ros_domain import claimed_domain
 from rotor_rig.bag.reader import committed_counts
 
 SPEED_RPM = 3000.0  # `rotor-rig up`'s default start speed
@@ -192,7 +193,8 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m bench soak", description=__doc__.splitlines()[0])
     ap.add_argument("--minutes", type=float, default=60.0, help="wall minutes of running (default 60)")
     ap.add_argument("--sample-s", type=float, default=5.0, help="seconds between samples (default 5)")
-    ap.add_argument("--domain-id", type=int, default=int(os.environ.get("ROS_DOMAIN_ID", "74")))
+    ap.add_argument("--domain-id", type=int, default=None,
+                    help="ROS_DOMAIN_ID of the rig (default: a free one of 1..101, claimed as the tests do)")
     ap.add_argument("--quick", action="store_true", help="2 minutes")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
@@ -202,8 +204,8 @@ def main(argv: list[str] | None = None) -> int:
         print("bench soak: --minutes and --sample-s must be > 0", file=sys.stderr)
         return 2
     base = library_cpu_per_sim_s()
-    with tempfile.TemporaryDirectory(prefix="soak_bench_") as tmp:
-        out = soak(args.minutes, args.sample_s, args.domain_id, Path(tmp))
+    with tempfile.TemporaryDirectory(prefix="soak_bench_") as tmp, claimed_domain(args.domain_id) as domain:
+        out = soak(args.minutes, args.sample_s, domain, Path(tmp))
     rig_cpu = sum(n["cpu_load"] for k, n in out["nodes"].items() if k != "supervisor")
     out.update(speed_rpm=SPEED_RPM, library_cpu_per_sim_s=base, rig_cpu_per_sim_s=rig_cpu,
                ratio_vs_library=rig_cpu / base if base > 0 else None)

@@ -1,43 +1,21 @@
-"""A ROS_DOMAIN_ID per test that no concurrently running test holds (pytest-xdist runs several at once).
-
-A random id can collide between workers, and two tests on one domain see each other's topics. Each id is
-claimed by creating a lock file with O_EXCL, which the file system makes atomic across processes, and
-released when the test ends. Ids stay in 1..101, the range ROS documents as safe on Linux (higher ids can
-map DDS ports into the ephemeral range).
-"""
+"""A ROS_DOMAIN_ID per test that no concurrently running test or benchmark holds (pytest-xdist runs several
+at once): claimed through `bench.ros_domain`, released when the test ends."""
 
 from __future__ import annotations
 
 import os
-import random
-import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
 
-_LOCKS = Path(tempfile.gettempdir()) / "rotor_rig_ros_domains"
+from bench.ros_domain import claimed_domain
 
 
 @pytest.fixture
 def ros_domain_id() -> Iterator[int]:
-    _LOCKS.mkdir(exist_ok=True)
-    ids = list(range(1, 102))
-    random.SystemRandom().shuffle(ids)
-    for domain in ids:
-        lock = _LOCKS / f"{domain}.lock"
-        try:
-            fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
-        except FileExistsError:
-            continue
-        os.write(fd, str(os.getpid()).encode())
-        os.close(fd)
-        try:
-            yield domain
-        finally:
-            lock.unlink(missing_ok=True)
-        return
-    raise RuntimeError(f"all ROS domain ids 1..101 are held (lock files in {_LOCKS})")
+    with claimed_domain() as domain:
+        yield domain
 
 
 @pytest.fixture
