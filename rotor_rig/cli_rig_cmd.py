@@ -15,6 +15,7 @@ from .cli_rig import (
     EXIT_INTERRUPTED,
     EXIT_OK,
     EXIT_USAGE,
+    RECORDER,
     SIMULATOR,
     SPEED,
     _check_domain,
@@ -27,6 +28,8 @@ from .errors import ConfigError, RotorRigError
 # ----------------------------------------------------------------------------------------------------------
 # rotor-rig cmd
 
+
+RECORDER_GRACE_S = 5.0  # how long a command waits for a known recorder's subscription to match
 
 SERVICES = {"pause": "/rig/pause", "resume": "/rig/resume", "step": "/rig/step_chunks",
             "reset-sim": "/rig/reset"}
@@ -155,10 +158,20 @@ def _send_command(rclpy: Any, node: Any, args: argparse.Namespace) -> int:
     pub = node.create_publisher(ct.msgtype, ct.name, ct.qos)
     deadline = time.monotonic() + args.timeout
     # Matched with every subscriber the graph shows (the speed node, a recorder), and the latched status
-    # received, so the answer is the first status after it.
+    # received, so the answer is the first status after it. A recorder the graph already knows as a node
+    # must also show its subscription: on a loaded host its endpoints are discovered after its participant,
+    # and a command sent before that match is missing from the bag. A recorder told not to record commands
+    # never shows one: RECORDER_GRACE_S bounds that wait.
+    since: list[float] = []
+
     def matched() -> bool:
         n = pub.get_subscription_count()
-        return n > 0 and n >= node.count_subscribers(ct.name) and len(statuses) > 0
+        if n == 0 or n < node.count_subscribers(ct.name) or not statuses:
+            return False
+        since[:] = since or [time.monotonic()]
+        if RECORDER in node.get_node_names() and time.monotonic() - since[0] < RECORDER_GRACE_S:
+            return any(i.node_name == RECORDER for i in node.get_subscriptions_info_by_topic(ct.name))
+        return True
 
     ok = _spin_for(rclpy, node, matched, deadline)
     if not ok:
@@ -175,7 +188,8 @@ def _send_command(rclpy: Any, node: Any, args: argparse.Namespace) -> int:
         raise _no_answer(f"{SPEED} (/rig/speed_status)", args)
     from rclpy.duration import Duration
 
-    pub.wait_for_all_acked(Duration(seconds=1.0))  # the recorder has it too before we go
+    # The recorder has it too before we go (reliable writers: every matched reader acknowledged it).
+    pub.wait_for_all_acked(Duration(seconds=max(1.0, deadline - time.monotonic())))
     s = answer[0]
     if not s.accepted:
         print(f"rotor-rig: {name} rejected: {s.reason}", file=sys.stderr)

@@ -36,6 +36,18 @@ def stop(proc: subprocess.Popen, timeout_s: float = 10.0) -> int:
     return proc.returncode
 
 
+def wait_for_line(path: Path, text: str, proc: subprocess.Popen, timeout_s: float) -> str:
+    """Poll the output file ``path`` of ``proc`` until it holds ``text``; its content then."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        content = path.read_text() if path.exists() else ""
+        if text in content:
+            return content
+        assert proc.poll() is None, f"{proc.args} exited with {proc.returncode}: {content[-2000:]}"
+        assert time.monotonic() < deadline, f"timed out waiting for {text!r}: {content[-2000:]}"
+        time.sleep(0.1)  # poll rate
+
+
 def spin_until(node, cond: Callable[[], bool], timeout_s: float, what: str,
                procs: Sequence[subprocess.Popen] = ()) -> None:
     """Spin ``node`` until ``cond()``; fail naming ``what`` on timeout or when a process exits."""

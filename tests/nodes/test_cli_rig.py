@@ -22,7 +22,7 @@ pytest.importorskip("rclpy")
 pytest.importorskip("rotor_rig_msgs")
 
 from rotor_rig.bag.reader import committed_counts  # noqa: E402
-from tests.nodes._graph import stop  # noqa: E402
+from tests.nodes._graph import stop, wait_for_line  # noqa: E402
 
 PROFILE = "hold:2000:0.5,ramp:2600:1000,hold:2600:0.5"  # 1.6 s
 FS_HZ = 25_600.0
@@ -34,17 +34,6 @@ def _rotor_rig(*args: str) -> list[str]:
 
 def _run(env: dict[str, str], *args: str, timeout_s: float = 60.0) -> subprocess.CompletedProcess[str]:
     return subprocess.run(_rotor_rig(*args), env=env, capture_output=True, text=True, timeout=timeout_s)
-
-
-def _wait_for_line(path: Path, text: str, proc: subprocess.Popen, timeout_s: float) -> str:
-    deadline = time.monotonic() + timeout_s
-    while True:
-        content = path.read_text() if path.exists() else ""
-        if text in content:
-            return content
-        assert proc.poll() is None, f"rotor-rig up exited with {proc.returncode}: {content[-2000:]}"
-        assert time.monotonic() < deadline, f"timed out waiting for {text!r}: {content[-2000:]}"
-        time.sleep(0.1)  # poll rate
 
 
 def _wait_for_bag(bag_dir: Path, proc: subprocess.Popen, timeout_s: float) -> None:
@@ -106,7 +95,7 @@ def test_up_and_cmd(ros_env, ros_domain_id, tmp_path) -> None:
         up = subprocess.Popen(_rotor_rig("up", "--record", str(tmp_path / "rig"), "--start-rpm", "2000", *d),
                               env=ros_env, stdout=f, stderr=subprocess.STDOUT)
     try:
-        _wait_for_line(log, "rig up on ROS_DOMAIN_ID", up, 60.0)
+        wait_for_line(log, "rig up on ROS_DOMAIN_ID", up, 60.0)
         res = _run(ros_env, "cmd", "goto", "--to", "2500", *d)
         assert res.returncode == 0 and "accepted" in res.stdout, res
         res = _run(ros_env, "cmd", "goto", "--to", "99999", *d)
@@ -139,7 +128,7 @@ def test_a_dying_node_stops_the_rig(ros_env, ros_domain_id, tmp_path) -> None:
                                          "--domain-id", str(ros_domain_id)),
                               env=ros_env, stdout=f, stderr=subprocess.STDOUT)
     try:
-        text = _wait_for_line(log, "rig up on ROS_DOMAIN_ID", up, 60.0)
+        text = wait_for_line(log, "rig up on ROS_DOMAIN_ID", up, 60.0)
         line = next(ln for ln in text.splitlines() if ln.startswith("rig_simulator pid"))
         pid = int(line.split()[2].rstrip(","))
         _wait_for_bag(tmp_path / "rig" / "bag", up, 30.0)

@@ -29,7 +29,7 @@ from std_srvs.srv import Trigger  # noqa: E402
 
 from nodes import convert, topics  # noqa: E402
 from rotor_rig.bag.reader import committed_counts  # noqa: E402
-from tests.nodes._graph import call, spin_until, start, stop  # noqa: E402
+from tests.nodes._graph import call, spin_until, start, stop, wait_for_line  # noqa: E402
 
 START_TIMEOUT_S = 120.0  # a cold numba cache under parallel load (see test_rig_graph)
 EXIT_TIMEOUT_S = 15.0  # the nodes' clean stop (the recorder commits and closes its bag) on a loaded host
@@ -38,17 +38,6 @@ DIVERGING = ["--set", "bearing.viscosity=1e-9", "--set", "bearing.bushing=false"
 
 def _rotor_rig(*args: str) -> list[str]:
     return [sys.executable, "-m", "rotor_rig", *args]
-
-
-def _wait_for_line(path: Path, text: str, proc: subprocess.Popen, timeout_s: float) -> str:
-    deadline = time.monotonic() + timeout_s
-    while True:
-        content = path.read_text() if path.exists() else ""
-        if text in content:
-            return content
-        assert proc.poll() is None, f"exited with {proc.returncode}: {content[-2000:]}"
-        assert time.monotonic() < deadline, f"timed out waiting for {text!r}: {content[-2000:]}"
-        time.sleep(0.1)  # poll rate
 
 
 def _wait_gone(procs: list, timeout_s: float) -> list:
@@ -193,14 +182,14 @@ def test_a_diverging_reset_is_reported_by_cmd_and_up(ros_env, ros_domain_id, tmp
         up = subprocess.Popen(_rotor_rig("up", "--no-record", "--start-rpm", "2000", *d), env=ros_env,
                               stdout=fo, stderr=fe)
     try:
-        _wait_for_line(tmp_path / "up.out", "rig up on ROS_DOMAIN_ID", up, START_TIMEOUT_S)
+        wait_for_line(tmp_path / "up.out", "rig up on ROS_DOMAIN_ID", up, START_TIMEOUT_S)
         res = subprocess.run(_rotor_rig("cmd", "reset-sim", *DIVERGING, "--timeout", "30", *d), env=ros_env,
                              capture_output=True, text=True, timeout=120)
         assert res.returncode == 3, res
         line = res.stderr.strip()
         assert len(line.splitlines()) == 1, res
         assert "simulation stopped at t = " in line and "diverged" in line, res
-        text = _wait_for_line(err, "simulation stopped at t = ", up, 30.0)
+        text = wait_for_line(err, "simulation stopped at t = ", up, 30.0)
         assert "rotor-rig: rig_simulator: simulation stopped at t = " in text
         res = subprocess.run(_rotor_rig("cmd", "reset-sim", "--timeout", "30", *d), env=ros_env,
                              capture_output=True, text=True, timeout=120)
