@@ -167,7 +167,10 @@ def soak(minutes: float, sample_s: float, domain: int, work: Path) -> dict:
             except subprocess.TimeoutExpired:
                 up.kill()
                 up.wait()
+    rss_mib = {name: [[round(t, 1), round(v[name][0] / 2**20, 2)] for t, v in samples if name in v]
+               for name in samples[-1][1]}  # each node's RSS over time, to tell a plateau from a leak
     return {"minutes": minutes, "up_exit_code": up.returncode, "nodes": _node_figures(samples),
+            "rss_mib_over_time": rss_mib,
             **_bag_check(run_dir / "bag"), **stalls}
 
 
@@ -222,6 +225,11 @@ def main(argv: list[str] | None = None) -> int:
     for name, n in out["nodes"].items():
         print(f"{name:<18} {n['rss_first_minute_mib']:8.1f}Mi {n['rss_end_mib']:7.1f}Mi "
               f"{100 * n['growth']:+6.1f}% {n['rss_peak_mib']:6.1f}Mi {100 * n['cpu_load']:8.1f}%")
+    marks = [args.minutes * 60 * i / 6 for i in range(1, 7)]
+    print("RSS (MiB) at " + ", ".join(f"{m / 60:.3g}" for m in marks) + " min:")
+    for name, series in out["rss_mib_over_time"].items():
+        at = [min(series, key=lambda p, m=m: abs(p[0] - m))[1] for m in marks]
+        print(f"  {name:<18} " + " ".join(f"{v:7.1f}" for v in at))
     print(f"bag: {out['blocks_in_bag']} probe blocks of {out['chunks_published']} published, "
           f"{out['gaps']} gaps, "
           f"first sample {out['first_sample_index']}, metadata.yaml complete: "
