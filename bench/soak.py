@@ -30,6 +30,7 @@ import time
 from pathlib import Path
 
 from bench.rig_realtime import stall_probe_result, start_stall_probe
+from bench.ros_domain import claimed_domain
 from rotor_rig.bag.reader import committed_counts
 
 SPEED_RPM = 3000.0  # `rotor-rig up`'s default start speed
@@ -166,7 +167,10 @@ def soak(minutes: float, sample_s: float, domain: int, work: Path) -> dict:
             except subprocess.TimeoutExpired:
                 up.kill()
                 up.wait()
+    rss_mib = {name: [[round(t, 1), round(v[name][0] / 2**20, 2)] for t, v in samples if name in v]
+               for name in samples[-1][1]}  # each node's RSS over time, to tell a plateau from a leak
     return {"minutes": minutes, "up_exit_code": up.returncode, "nodes": _node_figures(samples),
+            "rss_mib_over_time": rss_mib,
             **_bag_check(run_dir / "bag"), **stalls}
 
 
@@ -192,7 +196,8 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m bench soak", description=__doc__.splitlines()[0])
     ap.add_argument("--minutes", type=float, default=60.0, help="wall minutes of running (default 60)")
     ap.add_argument("--sample-s", type=float, default=5.0, help="seconds between samples (default 5)")
-    ap.add_argument("--domain-id", type=int, default=int(os.environ.get("ROS_DOMAIN_ID", "74")))
+    ap.add_argument("--domain-id", type=int, default=None,
+                    help="ROS_DOMAIN_ID of the rig (default: a free one of 1..101, claimed as the tests do)")
     ap.add_argument("--quick", action="store_true", help="2 minutes")
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
@@ -202,8 +207,8 @@ def main(argv: list[str] | None = None) -> int:
         print("bench soak: --minutes and --sample-s must be > 0", file=sys.stderr)
         return 2
     base = library_cpu_per_sim_s()
-    with tempfile.TemporaryDirectory(prefix="soak_bench_") as tmp:
-        out = soak(args.minutes, args.sample_s, args.domain_id, Path(tmp))
+    with tempfile.TemporaryDirectory(prefix="soak_bench_") as tmp, claimed_domain(args.domain_id) as domain:
+        out = soak(args.minutes, args.sample_s, domain, Path(tmp))
     rig_cpu = sum(n["cpu_load"] for k, n in out["nodes"].items() if k != "supervisor")
     out.update(speed_rpm=SPEED_RPM, library_cpu_per_sim_s=base, rig_cpu_per_sim_s=rig_cpu,
                ratio_vs_library=rig_cpu / base if base > 0 else None)
@@ -220,6 +225,11 @@ def main(argv: list[str] | None = None) -> int:
     for name, n in out["nodes"].items():
         print(f"{name:<18} {n['rss_first_minute_mib']:8.1f}Mi {n['rss_end_mib']:7.1f}Mi "
               f"{100 * n['growth']:+6.1f}% {n['rss_peak_mib']:6.1f}Mi {100 * n['cpu_load']:8.1f}%")
+    marks = [args.minutes * 60 * i / 6 for i in range(1, 7)]
+    print("RSS (MiB) at " + ", ".join(f"{m / 60:.3g}" for m in marks) + " min:")
+    for name, series in out["rss_mib_over_time"].items():
+        at = [min(series, key=lambda p, m=m: abs(p[0] - m))[1] for m in marks]
+        print(f"  {name:<18} " + " ".join(f"{v:7.1f}" for v in at))
     print(f"bag: {out['blocks_in_bag']} probe blocks of {out['chunks_published']} published, "
           f"{out['gaps']} gaps, "
           f"first sample {out['first_sample_index']}, metadata.yaml complete: "
