@@ -35,7 +35,7 @@ def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser)
     p.add_argument("bag", type=Path, metavar="BAG",
                    help="the recording: a run directory (holding bag/), a bag directory or an .mcap file")
     p.add_argument("--json", action="store_true", help='print {"events": [...], "summary": {...}}')
-    p.set_defaults(func=run)
+    p.set_defaults(func=diagnose_bag)
 
 
 def _num(v: float | None) -> float | None:
@@ -97,7 +97,7 @@ def table_lines(rep: dict[str, Any], monitor: Any) -> list[str]:
     return lines
 
 
-def run(args: argparse.Namespace, cfg: RigConfig) -> int:
+def diagnose_bag(args: argparse.Namespace, cfg: RigConfig) -> int:
     """Read the bag, diagnose it, print the report."""
     from ..bag.rig import bag_config
     from ..recording import diagnose_recording, read_recording

@@ -25,8 +25,9 @@ from pathlib import Path
 from typing import Any
 
 from ..config import RigConfig
+from ._common import EXIT_ERROR, EXIT_OK
 
-EXIT_OK, EXIT_DAMAGED = 0, 1
+EXIT_DAMAGED = EXIT_ERROR  # a cut, damaged or unreadable bag
 _EPOCH_FROM_NS = 10**18 // 2  # log times past ~2001 are wall-clock (foreign bags); below, simulation time
 
 
@@ -38,7 +39,7 @@ def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser)
     p.add_argument("bag", type=Path, metavar="BAG",
                    help="the recording: a run directory (holding bag/), a bag directory or an .mcap file")
     p.add_argument("--json", action="store_true", help="print the information as JSON")
-    p.set_defaults(func=cmd_info)
+    p.set_defaults(func=print_bag_info)
 
 
 def bag_info(path: str | Path) -> dict[str, Any]:
@@ -180,7 +181,8 @@ def info_lines(info: dict[str, Any]) -> list[str]:
     return lines
 
 
-def cmd_info(args: argparse.Namespace, cfg: RigConfig) -> int:
+def print_bag_info(args: argparse.Namespace, cfg: RigConfig) -> int:
+    """Print what the recording holds; exit 1 when it is cut or damaged (module docstring)."""
     del cfg  # a bag describes itself
     info = bag_info(args.bag)
     if args.json:

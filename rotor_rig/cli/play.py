@@ -13,8 +13,7 @@ from pathlib import Path
 
 from ..config import RigConfig
 from ..errors import ConfigError
-
-EXIT_OK, EXIT_ERROR, EXIT_INTERRUPTED = 0, 1, 130
+from ._common import EXIT_ERROR, EXIT_INTERRUPTED, EXIT_OK, check_domain
 
 
 def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
@@ -32,10 +31,11 @@ def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser)
     p.add_argument("--wait", type=float, default=1.0, metavar="S",
                    help="wait up to S seconds for subscribers before the first message (default 1)")
     p.add_argument("--domain-id", type=int, default=None, metavar="N", help="ROS_DOMAIN_ID to play on")
-    p.set_defaults(func=cmd_play)
+    p.set_defaults(func=play_bag)
 
 
-def cmd_play(args: argparse.Namespace, cfg: RigConfig) -> int:
+def play_bag(args: argparse.Namespace, cfg: RigConfig) -> int:
+    """Publish the bag's messages again with their timing (`nodes.player.play`); exit 1 on a cut bag."""
     del cfg  # a bag carries its own data; --config/--set do not apply
     if not (math.isfinite(args.rate) and 0 < args.rate <= 1000):
         raise ConfigError("--rate", args.rate, "a playback speed in (0, 1000]")
@@ -53,8 +53,7 @@ def cmd_play(args: argparse.Namespace, cfg: RigConfig) -> int:
         raise ConfigError("--start-offset", args.start_offset,
                           f"a time in [0, {(span[1] - span[0]) * 1e-9:.9g}] s (the bag's duration)")
     if args.domain_id is not None:
-        if not 0 <= args.domain_id <= 232:
-            raise ConfigError("--domain-id", args.domain_id, "a ROS domain id in [0, 232]")
+        check_domain(args.domain_id, "a ROS domain id in [0, 232]")
         os.environ["ROS_DOMAIN_ID"] = str(args.domain_id)
     os.environ.setdefault("ROS_LOG_DIR", str(Path(os.environ.get("TMPDIR", "/tmp")) / "rotor_rig_ros_logs"))
 

@@ -16,6 +16,7 @@ from pathlib import Path
 from ..config import RigConfig, list_presets, load_config, preset_path
 from ..errors import ConfigError
 from ..output_paths import check_output_dir
+from ._common import check_workers
 
 
 def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
@@ -31,16 +32,15 @@ def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser)
     p.add_argument("--workers", type=int, default=None, metavar="N",
                    help="local processes per sweep (default: all cores)")
     p.add_argument("--json", action="store_true", help="print the row counts as JSON")
-    p.set_defaults(func=run)
+    p.set_defaults(func=reproduce_paper)
 
 
-def run(args: argparse.Namespace, cfg: RigConfig) -> int:
+def reproduce_paper(args: argparse.Namespace, cfg: RigConfig) -> int:
     """Run the reproduction and print the counts."""
     from ..progress import ProgressBar
     from ..reproduce import ReproductionSettings, reproduce
 
-    if args.workers is not None and args.workers < 1:
-        raise ConfigError("--workers", args.workers, "an integer >= 1")
+    check_workers(args.workers)
     preset = "nan2025"
     if args.preset is not None:
         if args.config is not None:

@@ -25,9 +25,9 @@ import time
 from pathlib import Path
 
 from ..config import RigConfig
-from ..errors import ConfigError, RotorRigError
+from ..errors import RotorRigError
+from ._common import EXIT_INTERRUPTED, EXIT_OK, check_port
 
-EXIT_OK, EXIT_INTERRUPTED = 0, 130
 DEFAULT_PORT = 9090
 # The conversion's defaults as --help states them: rotor_rig.view.recording's (imported only when a view runs,
 # rerun and numba take seconds to load; tests/io/test_recording.py checks that the two agree).
@@ -51,17 +51,17 @@ def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser)
     p.add_argument("--waveform-points-per-s", type=float, default=None, metavar="F",
                    help="timebase display points per second per probe (default: from the length, "
                         f"{WAVEFORM_BUDGET} per probe over the recording, at least {MIN_POINTS_PER_S:g}/s)")
-    p.set_defaults(func=cmd_view)
+    p.set_defaults(func=view_bag)
 
 
-def cmd_view(args: argparse.Namespace, cfg: RigConfig) -> int:
+def view_bag(args: argparse.Namespace, cfg: RigConfig) -> int:
+    """Convert the recording to an ``.rrd`` and, with ``--web``, serve it (module docstring)."""
     from ..bag.reader import bag_topics, resolve_bag
     from ..bag.rig import bag_config
     from ..output_paths import check_output_file
     from ..view.recording import convert_recording
 
-    if not (0 <= args.port <= 65535):
-        raise ConfigError("--port", args.port, "a TCP port in [0, 65535] (0: a free one)")
+    check_port(args.port, "--port")
     bag = resolve_bag(args.bag)
     rig_topics = {"/rig/probes", "/rig/keyphasor", "/rig/speed", "/rig/stats", "/rig/diagnostics/events"}
     if not rig_topics & set(bag_topics(bag)):  # a foreign bag: say so before any warning about its config

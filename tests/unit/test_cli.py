@@ -81,6 +81,18 @@ def test_help_lists_every_command(capsys: pytest.CaptureFixture[str]) -> None:
         assert command in out
 
 
+def test_scenarios_takes_no_config_and_score_says_what_its_config_does(
+        capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    # The suite defines its own machine: --config/--set are refused, not silently ignored.
+    code, out, err = run(capsys, "scenarios", "--list", "--set", "rub.clearance=0.5e-3")
+    assert code == 2 and out == "" and err.count("\n") == 1 and "--set" in err
+    code, out, _ = run(capsys, "scenarios", "--help")
+    assert code == 0 and "--config" not in out.split("options:")[1] and "no --config or --set" in out
+    # score honours them, on top of each bag's recorded configuration, and says so.
+    code, out, _ = run(capsys, "score", "--help")
+    assert code == 0 and "--config" in out and "recorded in its bag" in " ".join(out.split())
+
+
 # ----------------------------------------------------------------------------------------------------------
 # Linear analysis
 
