@@ -25,6 +25,7 @@ MAX_PATH_CHARS = 4096  # PATH_MAX: longer text is never a file name
 
 
 def check_rtf(rtf: float) -> float:
+    """``--rtf``: a real-time factor in [0, MAX_RTF], 0 meaning as fast as possible."""
     if not (math.isfinite(rtf) and 0 <= rtf <= MAX_RTF):
         raise ConfigError("--rtf", rtf, f"a real-time factor in [0, {MAX_RTF:g}] (0: as fast as possible)")
     return float(rtf)

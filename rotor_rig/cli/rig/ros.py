@@ -44,6 +44,8 @@ def node_params(args: argparse.Namespace) -> dict[str, object]:
 
 
 def ros_init(domain: int | None) -> Any:
+    """Initialise rclpy on ``domain`` (None: the environment's) without its signal handlers (Ctrl-C stays
+    KeyboardInterrupt); return the rclpy module."""
     import rclpy
     from rclpy.signals import SignalHandlerOptions
 
@@ -52,6 +54,7 @@ def ros_init(domain: int | None) -> Any:
 
 
 def domain_text(domain: int | None) -> str:
+    """The ROS_DOMAIN_ID in use, for messages."""
     import os
 
     return str(domain) if domain is not None else os.environ.get("ROS_DOMAIN_ID", "0 (default)")
@@ -113,11 +116,14 @@ class RigWatcher:
         self.rclpy.try_shutdown()
 
     def check_children(self) -> None:
+        """Raise a RotorRigError naming the first supervised process that died."""
         dead = self.sup.poll()
         if dead is not None:
             raise RotorRigError(self.sup.failure(dead))
 
     def spin_until(self, cond: Callable[[], bool], timeout_s: float, what: Callable[[], str] | str) -> None:
+        """Spin the node until ``cond()``; a dead child or ``timeout_s`` is a RotorRigError (``what`` says
+        what was awaited)."""
         deadline = time.monotonic() + timeout_s
         while not cond():
             self.check_children()
@@ -127,6 +133,7 @@ class RigWatcher:
             self.rclpy.spin_once(self.node, timeout_sec=0.05)
 
     def call(self, name: str, request: Any, timeout_s: float = 10.0) -> Any:
+        """Call the simulator service ``name`` and wait for its answer."""
         future = self.clients[name].call_async(request)
         self.spin_until(future.done, timeout_s, f"the answer of {name}")
         return future.result()
