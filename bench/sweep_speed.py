@@ -12,8 +12,13 @@ and figures not):
 * (c) the single-core figure: (b) again with ``workers=1``, in this process, on every value (no subset,
   no scaling).
 
-The ratio is (c)/(b), the same work on one core and on all. Each run's "work" is the sum of its values'
-own wall times (in whichever process ran them); work / (wall × processes) is the parallel efficiency.
+The ratio is (c)/(b), the same work on one core and on all. Then (d), an eccentricity sweep (0.1–0.8 mm,
+8 values, fixed starts, short runs) in this process, timed twice: the old path, rebuilding and re-reducing
+the model for every value, and the current one, one reduced model for all values with the eccentricity set
+as a force parameter; both must give bit-identical results, and the ratio is old / new.
+
+Each run's "work" is the sum of its values' own wall times (in whichever process ran them); work / (wall
+× processes) is the parallel efficiency.
 "CPU s" is the CPU time of this process and its worker processes over the run, and "load" the 1-minute
 load average just before it: on a shared machine, wall time above CPU time / processes is time spent
 waiting for a core. (b) and (c) must give bit-identical results, which the benchmark checks.
@@ -31,8 +36,10 @@ import sys
 import time
 
 from rotor_rig.config import load_config
+from rotor_rig.model import build_model
+from rotor_rig.reduced_model import reduce_model
 from rotor_rig.sweep_runner import run_sweep
-from rotor_rig.sweeps import SweepResult, SweepSpec
+from rotor_rig.sweeps import SweepResult, SweepSpec, config_for, run_value
 
 TARGET_S = 60.0  # the issue's requirement for the full sweep on this 2-core machine
 AIM_S = 15.0
@@ -77,6 +84,25 @@ def _timed(name: str, cfg, spec: SweepSpec, workers: int) -> tuple[dict, SweepRe
     }, res
 
 
+def eccentricity_rebuild_vs_shared(cfg) -> dict:
+    """(d): one eccentricity sweep, each value on its own rebuilt model (before) and on one shared one."""
+    spec = SweepSpec.from_range("eccentricity", 1e-4, 8e-4, 1e-4, transient_revs=20, recorded_revs=32,
+                                chaos_revs=32, initial="fixed", lyapunov="never")
+    shared = reduce_model(build_model(cfg))
+    run_value(cfg, spec, spec.values[0], "fixed", reduced=shared)  # numba and caches warm for both
+    t0 = time.perf_counter()
+    before = [run_value(cfg, spec, v, "fixed",
+                        reduced=reduce_model(build_model(config_for(cfg, spec.kind, v))))[0]
+              for v in spec.values]
+    t1 = time.perf_counter()
+    shared = reduce_model(build_model(cfg))  # charged to the new path: its one model per process
+    after = [run_value(cfg, spec, v, "fixed", reduced=shared)[0] for v in spec.values]
+    t2 = time.perf_counter()
+    same = SweepResult(spec, {}, before, 0.0, "").same_runs(SweepResult(spec, {}, after, 0.0, ""))
+    return {"values": len(spec.values), "rebuild_per_value_s": t1 - t0, "shared_model_s": t2 - t1,
+            "ratio": (t1 - t0) / (t2 - t1), "identical": same}
+
+
 def run(quick: bool = False, workers: int | None = None) -> dict:
     """Time (a), (b) and (c) (see the module docstring); ``workers`` defaults to all cores."""
     cfg = load_config()
@@ -101,6 +127,7 @@ def run(quick: bool = False, workers: int | None = None) -> dict:
         "parallel_equals_single_core": res_b.same_runs(res_c),
         "target_s": TARGET_S,
         "aim_s": AIM_S,
+        "eccentricity_sweep": eccentricity_rebuild_vs_shared(cfg),
     }
 
 
@@ -137,6 +164,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{r['case']}: {verdict} the {res['target_s']:g}-s requirement, "
               f"{aim} the {res['aim_s']:g}-s aim")
     print("classes (fixed): " + ", ".join(f"{k} {v}" for k, v in b["classes"].items()))
+    e = res["eccentricity_sweep"]
+    print(f"(d) eccentricity sweep, {e['values']} values, 1 process: rebuilding the model per value "
+          f"{e['rebuild_per_value_s']:.2f} s (before), one reduced model {e['shared_model_s']:.2f} s (now): "
+          f"{e['ratio']:.2f}x; results identical: {'yes' if e['identical'] else 'NO'}")
     return 0
 
 

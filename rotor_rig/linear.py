@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
+from .config import BearingConfig
 from .errors import ConfigError
 from .fe.assembly import X, Y, dof
 from .forces.capone import StaticEquilibrium, capone_static_equilibrium, linearized_coefficients
@@ -33,9 +34,13 @@ class BearingState:
     C: np.ndarray
 
 
-def bearing_states(model: RotorModel, speed_rpm: float) -> list[BearingState]:
-    """Static equilibrium and linearised K, C of each bearing at ``speed_rpm`` (MODEL.md §9.4, §9.6)."""
-    b = model.config.bearing
+def bearing_states(model: RotorModel, speed_rpm: float, *, bearing: BearingConfig | None = None
+                   ) -> list[BearingState]:
+    """Static equilibrium and linearised K, C of each bearing at ``speed_rpm`` (MODEL.md §9.4, §9.6).
+
+    ``bearing`` replaces the model's configured bearing parameters (a run's `ForceParameters.bearing`).
+    """
+    b = model.config.bearing if bearing is None else bearing
     loads = model.static_bearing_loads()
     out = []
     for node, w in zip(model.bearing_nodes, loads, strict=True):
@@ -48,17 +53,16 @@ def bearing_states(model: RotorModel, speed_rpm: float) -> list[BearingState]:
             raise ConfigError("--speed-rpm", speed_rpm,
                               "the oil film needs a speed > 0 rpm (capone bearings)")
         omega = speed_rpm * RPM
-        eq = _film_equilibrium(model, node, float(w), speed_rpm)
+        eq = _film_equilibrium(b, node, float(w), speed_rpm)
         K, C = linearized_coefficients(eq.x, eq.y, omega, b.viscosity, b.radius, b.length, b.clearance,
                                        b.eps_max)
         out.append(BearingState(node, float(w), eq.x, eq.y, eq.eccentricity_ratio, K, C))
     return out
 
 
-def _film_equilibrium(model: RotorModel, node: int, load_n: float, speed_rpm: float) -> StaticEquilibrium:
+def _film_equilibrium(b: BearingConfig, node: int, load_n: float, speed_rpm: float) -> StaticEquilibrium:
     """`capone_static_equilibrium` of one bearing; a load the film cannot carry is a ConfigError naming the
     key to change (the force law's ValueError knows only its arguments)."""
-    b = model.config.bearing
     if not load_n >= 0.0:  # also NaN
         raise ConfigError("bearing.nodes", list(b.nodes),
                           f"bearing nodes that carry the rotor from below: node {node} would have to pull "
@@ -83,16 +87,18 @@ def _support_matrices(model: RotorModel, states: Sequence[BearingState]) -> tupl
     return Kb, Cb
 
 
-def static_deflection(model: RotorModel, speed_rpm: float) -> np.ndarray:
+def static_deflection(model: RotorModel, speed_rpm: float, *, bearing: BearingConfig | None = None
+                      ) -> np.ndarray:
     """Static deflection q0 (full DOFs) under gravity at ``speed_rpm`` (MODEL.md §10).
 
     Capone bearings: the journals sit at their §9.4 equilibria and the shaft deflects between them; linear
-    bearings: (K + K_b) q = F_g.
+    bearings: (K + K_b) q = F_g. ``bearing`` replaces the configured bearing parameters.
     """
     lat = model.lateral
-    states = bearing_states(model, speed_rpm)
+    b = model.config.bearing if bearing is None else bearing
+    states = bearing_states(model, speed_rpm, bearing=b)
     q = np.zeros(model.n_dof)
-    if model.config.bearing.model == "linear":
+    if b.model == "linear":
         Kb, _ = _support_matrices(model, states)
         Kl = (model.K + Kb)[np.ix_(lat, lat)]
         q[lat] = np.linalg.solve(Kl, model.f_gravity[lat])

@@ -2,8 +2,9 @@
 
 `build_model(cfg)` turns a validated `RigConfig` into read-only matrices of the full FE model
 (MODEL.md §5): 5 DOF per node, no bearing stiffness in K (the oil film carries the shaft), Rayleigh C,
-gravity, the unbalance and the attachment nodes of bearings and rub. Everything that changes in time lives
-in the solver's state, never here.
+gravity and the attachment nodes of bearings and rub: the structure only. The force laws' numbers (bearing,
+rub, unbalance) are a separate `rotor_rig.forces.parameters.ForceParameters`, and everything that changes
+in time lives in the solver's state, never here.
 """
 
 from __future__ import annotations
@@ -24,15 +25,7 @@ from .fe.assembly import (
     torsional_dofs,
 )
 from .fe.shaft import shear_coefficient
-
-
-@dataclass(frozen=True, slots=True)
-class Unbalance:
-    """One unbalance: ``moment`` = m e (kg m) at ``node``, angular position ``phase_rad`` at φ = 0."""
-
-    node: int
-    moment: float
-    phase_rad: float
+from .forces.parameters import ForceParameters, Unbalance
 
 
 @dataclass(frozen=True)
@@ -50,7 +43,6 @@ class RotorModel:
         Consistent gravity load (N, N m).
     z : numpy.ndarray
         Axial node positions (m).
-    unbalances : tuple of Unbalance
     bearing_nodes : tuple of int
     rub_node : int
     """
@@ -62,9 +54,13 @@ class RotorModel:
     C: np.ndarray
     f_gravity: np.ndarray
     z: np.ndarray
-    unbalances: tuple[Unbalance, ...]
     bearing_nodes: tuple[int, ...]
     rub_node: int
+
+    @property
+    def unbalances(self) -> tuple[Unbalance, ...]:
+        """The configured unbalance (a force parameter of ``config``, for the linear analyses)."""
+        return ForceParameters.from_config(self.config).unbalances
 
     @property
     def n_nodes(self) -> int:
@@ -135,11 +131,8 @@ def build_model(cfg: RigConfig) -> RotorModel:
     kappa = shear_coefficient(s.poisson, s.shear_formula)
     M, K, G = assemble_shaft(s.n_elements, s.element_length, s.youngs_modulus, shear_modulus, s.density,
                              s.diameter, kappa)
-    unbalances = []
     for disk in (cfg.disk1, cfg.disk2):
         M, G = add_disk(M, G, disk.node, disk.mass, disk.polar_inertia, disk.diametral_inertia)
-        mass = disk.mass if cfg.unbalance.law == "disk_mass" else disk.unbalance_mass
-        unbalances.append(Unbalance(disk.node, mass * disk.eccentricity, np.deg2rad(disk.phase_deg)))
     C = rayleigh_damping(M, K, cfg.damping.rayleigh_a, cfg.damping.rayleigh_b)
     z = s.element_length * np.arange(s.n_elements + 1)
     return RotorModel(
@@ -150,7 +143,6 @@ def build_model(cfg: RigConfig) -> RotorModel:
         C=readonly(C),
         f_gravity=readonly(gravity_load(M, cfg.gravity.g)),
         z=readonly(z),
-        unbalances=tuple(unbalances),
         bearing_nodes=tuple(cfg.bearing.nodes),
         rub_node=cfg.rub.node,
     )

@@ -11,13 +11,12 @@ import numpy as np
 
 from .plots import DPI, _new_figure, plot_orbit, plot_poincare, plot_spectrum
 from .signal.spectrum import dominant_lines
-from .sweeps import SWEEP_KINDS, PointResult, SweepResult
+from .sweep_kinds import SWEEP_KINDS
+from .sweeps import PointResult, SweepResult
 
 _DIRECTION_STYLE = {"up": ("tab:blue", "continuation, increasing"), "down": ("tab:orange",
                                                                               "continuation, decreasing"),
                     "fixed": ("k", "fixed initial conditions")}
-_AXIS = {"speed": ("speed [rpm]", 1.0), "eccentricity": ("eccentricity e [mm]", 1e3),
-         "gap": ("rub clearance δ [mm]", 1e3), "stiffness": ("rub stiffness k_r [N/m^1.5]", 1.0)}
 
 
 def plot_bifurcation(path: str | Path, result: SweepResult, *, title: str | None = None) -> Path:
@@ -26,8 +25,8 @@ def plot_bifurcation(path: str | Path, result: SweepResult, *, title: str | None
     Each direction of a continuation sweep gets its own colour (hysteresis shows as disagreement); values
     with rub are marked along the top, diverged values along the bottom.
     """
-    kind = result.spec.kind
-    label, factor = _AXIS[kind]
+    kind = SWEEP_KINDS[result.spec.kind]
+    label, factor = kind.axis_label, kind.display_factor
     fig = _new_figure((9.0, 4.8))
     ax = fig.add_subplot()
     seen = set()
@@ -41,7 +40,7 @@ def plot_bifurcation(path: str | Path, result: SweepResult, *, title: str | None
     div = [p.value * factor for p in result.points if p.diverged]
     ax.set_xlabel(label)
     ax.set_ylabel("Disk 2 x at keyphasor [µm]")
-    if kind == "stiffness":
+    if kind.log_axis:
         ax.set_xscale("log")
     ymin, ymax = ax.get_ylim()
     if rub:
@@ -50,9 +49,8 @@ def plot_bifurcation(path: str | Path, result: SweepResult, *, title: str | None
         ax.plot(div, np.full(len(div), ymin), "x", color="k", label="diverged")
     ax.legend(loc="best", fontsize="small")
     ax.grid(True, lw=0.3)
-    unit = SWEEP_KINDS[kind][0]
     s = result.spec
-    ax.set_title(title or f"{kind} sweep ({len(s.values)} values, {unit}), "
+    ax.set_title(title or f"{kind.name} sweep ({len(s.values)} values, {kind.unit}), "
                           f"{s.transient_revs} transient + {s.recorded_revs} recorded rev")
     out = Path(path)
     fig.savefig(out, dpi=DPI)

@@ -13,9 +13,10 @@ Two ways to start each value (recorded in the output):
   hysteresis and jumps (the paper most likely did this);
 * ``fixed``: every value from the static equilibrium.
 
-One ``RotorModel`` per process serves all values; each value gets its own `Simulator`. Work is split into
-independent tasks (one per continuation direction, or batches of fixed-start values) that run on local
-processes or on a Dask distributed cluster with identical results (`rotor_rig.sweep_runner`).
+One ``ReducedModel`` per process serves all values: a swept eccentricity, gap or stiffness is a force
+parameter (`rotor_rig.sweep_kinds`), handed to each value's own `Simulator`, not a rebuilt model. Work is
+split into independent tasks (one per continuation direction, or batches of fixed-start values) that run on
+local processes or on a Dask distributed cluster with identical results (`rotor_rig.sweep_runner`).
 """
 
 from __future__ import annotations
@@ -31,19 +32,14 @@ from .classify.decision import CHAOS_VOTES_NEEDED
 from .config import RigConfig, config_to_dict
 from .errors import ConfigError, DivergenceError
 from .fe.assembly import X, Y
+from .forces.parameters import ForceParameters
 from .model import build_model
-from .reduced_model import reduce_model
+from .reduced_model import ReducedModel, reduce_model
 from .signal.spectrum import order_spectrum
 from .solver.simulator import Simulator
 from .speed import RPM, SpeedProfile
+from .sweep_kinds import SWEEP_KINDS
 
-#: Swept parameter → (unit, config keys it sets). ``speed`` sets the constant run speed.
-SWEEP_KINDS: dict[str, tuple[str, tuple[str, ...]]] = {
-    "speed": ("rpm", ()),
-    "eccentricity": ("m", ("disk1.eccentricity", "disk2.eccentricity")),
-    "gap": ("m", ("rub.clearance",)),
-    "stiffness": ("N/m^1.5", ("rub.stiffness",)),
-}
 POINTS_PER_REV = 64
 ORBIT_REVS = 20
 MAX_ORDER = 5.0
@@ -103,7 +99,7 @@ class SweepSpec:
         # Continuation "down" runs the values reversed; a shuffled list would make that meaningless.
         if np.any(np.diff(v) <= 0):
             raise ConfigError("--start/--stop/--step", self.values, "strictly increasing values")
-        if self.kind == "speed" and v[0] <= 0:
+        if SWEEP_KINDS[self.kind].is_speed and v[0] <= 0:
             raise ConfigError("--start", float(v[0]), "a speed > 0 (rpm)")
         if not (np.isfinite(self.speed_rpm) and self.speed_rpm > 0):
             raise ConfigError("--speed-rpm", self.speed_rpm, "a speed > 0 (rpm)")
@@ -207,12 +203,7 @@ class SweepResult:
 
 def config_for(cfg: RigConfig, kind: str, value: float) -> RigConfig:
     """The configuration of one sweep value (the speed is not a config key: it is the run speed)."""
-    keys = SWEEP_KINDS[kind][1]
-    return cfg.with_overrides({k: value for k in keys}) if keys else cfg
-
-
-def _speed(spec: SweepSpec, value: float) -> float:
-    return value if spec.kind == "speed" else spec.speed_rpm
+    return SWEEP_KINDS[kind].config_for(cfg, value)
 
 
 def _rotor_map(sim: Simulator, rev_samples: int) -> tuple[Callable[[np.ndarray], np.ndarray], np.ndarray]:
@@ -229,27 +220,31 @@ def _rotor_map(sim: Simulator, rev_samples: int) -> tuple[Callable[[np.ndarray],
     return step, scale
 
 
-State = tuple[np.ndarray, float]  # lateral state z and phase φ mod 2π handed from one value to the next
+ContinuationStart = tuple[np.ndarray, float]  # lateral state z and phase φ mod 2π, handed to the next value
 
 
 def run_value(cfg: RigConfig, spec: SweepSpec, value: float, direction: str,
-              start: State | None = None) -> tuple[PointResult, State | None]:
+              start: ContinuationStart | None = None, *, reduced: ReducedModel | None = None
+              ) -> tuple[PointResult, ContinuationStart | None]:
     """Run one sweep value; return its result and the final (lateral state, phase) for continuation.
 
     ``start`` is the previous value's (lateral state z, phase φ mod 2π); ``None`` starts from the static
     equilibrium. A diverged value is reported (``diverged`` set, classification "diverged") and breaks the
-    continuation chain: the next value restarts from its static equilibrium.
+    continuation chain: the next value restarts from its static equilibrium. ``reduced`` is the model
+    every value runs on (default: this process's one for ``cfg``); the value sets a force parameter.
     """
     wall0 = time.perf_counter()
-    vcfg = config_for(cfg, spec.kind, value)
-    speed_rpm = _speed(spec, value)
-    red = _reduced(vcfg)
+    kind = SWEEP_KINDS[spec.kind]
+    vcfg = kind.config_for(cfg, value)
+    params = ForceParameters.from_config(vcfg)
+    speed_rpm = kind.run_speed_rpm(value, spec.speed_rpm)
+    red = _reduced(cfg) if reduced is None else reduced
     f_rot = speed_rpm / 60.0
     phase0 = 0.0 if start is None else float(start[1])
     profile = SpeedProfile.from_knots([0.0], [speed_rpm * RPM], phase0=phase0)
     # Output exactly POINTS_PER_REV samples per revolution: the spectrum needs no resampling and the
     # revolution map is a whole number of samples.
-    sim = Simulator(red, profile, fs_hz=POINTS_PER_REV * f_rot, rtol=spec.rtol)
+    sim = Simulator(red, profile, fs_hz=POINTS_PER_REV * f_rot, rtol=spec.rtol, params=params)
     nl = red.n_lateral
     if start is not None:
         sim.set_lateral_state(start[0][:nl], start[0][nl:])
@@ -294,7 +289,7 @@ def run_value(cfg: RigConfig, spec: SweepSpec, value: float, direction: str,
         cls = classify(section_xy, **evidence)
         if spec.lyapunov == "always" or (spec.lyapunov == "auto" and _lyapunov_decides(cls)):
             try:
-                lyap = _lyapunov(vcfg, red, speed_rpm, end, spec.lyapunov_revs)
+                lyap = _lyapunov(red, params, speed_rpm, end, spec.lyapunov_revs)
             except DivergenceError:
                 # The tight-tolerance twin runs can fail where the sweep's own run did not; the exponent
                 # then simply does not vote, rather than discarding a value that ran to the end.
@@ -373,20 +368,22 @@ LYAPUNOV_STEPS_PER_REV = 128
 LYAPUNOV_D0 = 1e-4
 
 
-def _lyapunov(cfg: RigConfig, red, speed_rpm: float, start: State, n_revs: int) -> float:
+def _lyapunov(red: ReducedModel, params: ForceParameters, speed_rpm: float, start: ContinuationStart,
+              n_revs: int) -> float:
     """Largest Lyapunov exponent (per revolution) of the revolution map from ``start`` (Benettin)."""
     profile = SpeedProfile.from_knots([0.0], [speed_rpm * RPM], phase0=start[1])
     sim = Simulator(red, profile, fs_hz=POINTS_PER_REV * speed_rpm / 60.0, rtol=LYAPUNOV_RTOL,
-                    steps_per_rev_min=LYAPUNOV_STEPS_PER_REV)
+                    steps_per_rev_min=LYAPUNOV_STEPS_PER_REV, params=params)
     step, scale = _rotor_map(sim, POINTS_PER_REV)
     return float(largest_lyapunov(step, start[0] / scale, n_revs, d0=LYAPUNOV_D0, n_transient=10))
 
 
-_REDUCED_CACHE: dict[str, object] = {}
+_REDUCED_CACHE: dict[str, ReducedModel] = {}
 
 
-def _reduced(cfg: RigConfig):
-    """One reduced model per distinct configuration in this process (sweep values share most of them)."""
+def _reduced(cfg: RigConfig) -> ReducedModel:
+    """One reduced model per sweep configuration in this process (its values change force parameters only,
+    which the reduced model does not hold)."""
     key = repr(config_to_dict(cfg))
     red = _REDUCED_CACHE.get(key)
     if red is None:

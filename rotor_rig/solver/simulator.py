@@ -10,13 +10,14 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..config import PROBE_RATE_RANGE_HZ
 from ..errors import ConfigError, DivergenceError
 from ..fe.assembly import X, Y, dof
+from ..forces.parameters import ForceParameters
 from ..linear import solve_with_prescribed, static_deflection
 from ..reduced_model import ReducedModel, rub_torque_input
 from ..speed import RPM, SpeedProfile
@@ -34,12 +35,32 @@ H_MEAN_MIN_S = 1e-6
 COLLAPSE_STEPS_PER_REV = 20000.0
 COLLAPSE_WINDOW = 1000
 COLLAPSE_PIECE_S = 0.01
-STATUS_STEP_COLLAPSED = 100  # set in ist[IS_STATUS] by the Simulator, never by the kernel
+STATUS_STEP_COLLAPSED = 100  # set in counters[IS_STATUS] by the Simulator, never by the kernel
 
 
 @dataclass(frozen=True)
 class SimState:
-    """Complete integrator state (copies); `Simulator.restore` resumes from it bit for bit."""
+    """Complete integrator state (copies); `Simulator.restore` resumes from it bit for bit.
+
+    Attributes
+    ----------
+    t_s : float
+        Time of the next output sample (s).
+    z, fz : numpy.ndarray
+        Lateral state [q, v] and its time derivative at the integrator's time; ``z_prev``, ``fz_prev`` the
+        same at the previous step (the ends of the Hermite interpolant).
+    torsion : numpy.ndarray
+        (6, n_torsion) modal torsion state: θ, θ̇, θ̈ now and at the previous step.
+    step_control : numpy.ndarray
+        Floats indexed by ``kernel.TS_*``: integrator time, previous step time, next step size, last error.
+    counters : numpy.ndarray
+        Integers indexed by ``kernel.IS_*``: next sample index, steps, rejections, next revolution, status,
+        right-hand-side evaluations.
+    stats : numpy.ndarray
+        [max journal eccentricity ratio so far, rub torque at the integrator's time].
+    parameters : ForceParameters
+        The force parameters in force (changes still scheduled are not part of the state).
+    """
 
     t_s: float
     z: np.ndarray
@@ -47,9 +68,10 @@ class SimState:
     z_prev: np.ndarray
     fz_prev: np.ndarray
     torsion: np.ndarray
-    ts: np.ndarray
-    ist: np.ndarray
+    step_control: np.ndarray
+    counters: np.ndarray
     stats: np.ndarray
+    parameters: ForceParameters
 
 
 @dataclass(frozen=True)
@@ -91,7 +113,6 @@ class SolverStats:
     rhs_evaluations: int = 0
     wall_s: float = 0.0
     simulated_s: float = 0.0
-    extra: dict = field(default_factory=dict)
 
     @property
     def rtf(self) -> float:
@@ -116,14 +137,21 @@ class Simulator:
         ``"rodas4"`` or ``"rodas3"`` (default ``solver.method``).
     steps_per_rev_min : float, optional
         The step never exceeds T_rev / steps_per_rev_min (default ``solver.steps_per_rev_min``).
+    params : ForceParameters, optional
+        Bearing, rub and unbalance parameters (default: those of the model's config). They are not part of
+        the reduced model, so one model serves runs with different parameters; `set_parameters` changes
+        them during a run.
     """
 
     def __init__(self, reduced: ReducedModel, profile: SpeedProfile, *, fs_hz: float | None = None,
                  rtol: float | None = None, method: str | None = None,
-                 steps_per_rev_min: float | None = None) -> None:
+                 steps_per_rev_min: float | None = None, params: ForceParameters | None = None) -> None:
         cfg = reduced.model.config
         sc = cfg.solver
         self.reduced = reduced
+        params = ForceParameters.from_config(cfg) if params is None else params
+        self._check_nodes(params)
+        self._params = params
         self.fs_hz = float(sc.probe_rate_hz if fs_hz is None else fs_hz)
         # Only the top of solver.probe_rate_hz's range (memory): sweeps sample 64 times per revolution,
         # below 100 Hz for a slow run on linear bearings.
@@ -134,14 +162,19 @@ class Simulator:
         self._tab = TABLEAUS[sc.method if method is None else method]
         self._profile = profile
         start_rpm = float(profile.knots_omega[0] / RPM)
-        if cfg.bearing.model == "capone" and start_rpm < sc.min_speed_rpm:
+        if params.bearing.model == "capone" and start_rpm < sc.min_speed_rpm:
             raise ConfigError("speed", start_rpm, "the oil film needs a start speed >= solver.min_speed_rpm"
                                                   f" = {sc.min_speed_rpm:g} rpm")
         # Compared with a relative margin: rpm → rad/s → rpm does not round-trip exactly.
         if profile.max_rpm() > sc.max_speed_rpm * (1 + 1e-12):
             raise ConfigError("speed", profile.max_rpm(),
                               f"at most solver.max_speed_rpm = {sc.max_speed_rpm:g} rpm")
-        self._pack(reduced, steps_per_rev_min if steps_per_rev_min is not None else sc.steps_per_rev_min)
+        self._steps_per_rev_min = float(sc.steps_per_rev_min if steps_per_rev_min is None
+                                        else steps_per_rev_min)
+        self._pack_structure(reduced)
+        self._kernel_params, self._unbalance_input = self._pack_forces(params)
+        self._scale = self._error_scale(reduced, params)
+        self._pending: list[tuple[int, ForceParameters]] = []  # (sample index k, params from t = k / fs)
         nl = self._nl
         z0 = np.zeros(2 * nl)
         z0[:nl] = self.static_reduced_state(start_rpm)[:nl]
@@ -151,54 +184,70 @@ class Simulator:
         self._stats[1] = self._eval_rhs(profile.knots_t[0], self._z, self._fz)
         nt = reduced.n - nl
         self._tors = np.zeros((6, nt))  # starts untwisted: θ = θ̇ = 0, θ̈ from the initial rub torque
-        self._tors[2] = self._tg * self._stats[1]
+        self._tors[2] = self._torsion_rub_input * self._stats[1]
         self._tors[5] = self._tors[2]
         self._zp = self._z.copy()
         self._fzp = self._fz.copy()
-        self._ts = np.zeros(kn.TS_SIZE)
-        self._ts[kn.TS_T] = self._ts[kn.TS_TPREV] = profile.knots_t[0]
-        self._ts[kn.TS_H] = 2 * np.pi / max(profile.knots_omega[0], 1.0) / 256
-        self._ts[kn.TS_ERR_OLD] = 1.0
-        self._ist = np.zeros(kn.IS_SIZE, dtype=np.int64)
-        self._ist[kn.IS_NEXT_SAMPLE] = int(np.ceil(profile.knots_t[0] * self.fs_hz - 1e-9))
-        self._k_first = int(self._ist[kn.IS_NEXT_SAMPLE])
-        self._window = (float(self._ts[kn.TS_T]), 0)  # start of the collapse-check window: time, steps
+        self._step_control = np.zeros(kn.TS_SIZE)
+        self._step_control[kn.TS_T] = self._step_control[kn.TS_TPREV] = profile.knots_t[0]
+        self._step_control[kn.TS_H] = 2 * np.pi / max(profile.knots_omega[0], 1.0) / 256
+        self._step_control[kn.TS_ERR_OLD] = 1.0
+        self._counters = np.zeros(kn.IS_SIZE, dtype=np.int64)
+        self._counters[kn.IS_NEXT_SAMPLE] = int(np.ceil(profile.knots_t[0] * self.fs_hz - 1e-9))
+        self._k_first = int(self._counters[kn.IS_NEXT_SAMPLE])
+        self._params_log = [(self._k_first, params)]
+        self._window = (float(self._step_control[kn.TS_T]), 0)  # start of the collapse-check window
         self._collapse = ""
-        self._ist[kn.IS_NEXT_REV] = int(np.floor(profile.knots_phase[0] / (2 * np.pi))) + 1
+        self._counters[kn.IS_NEXT_REV] = int(np.floor(profile.knots_phase[0] / (2 * np.pi))) + 1
         self.stats = SolverStats()
 
     # -- set-up --------------------------------------------------------------------------------------
-    def _pack(self, red: ReducedModel, steps_per_rev: float) -> None:
-        cfg = red.model.config
-        b, r = cfg.bearing, cfg.rub
+    def _check_nodes(self, params: ForceParameters) -> None:
+        """The attachment nodes are structure (the reduced basis keeps them physical): they cannot change."""
+        model = self.reduced.model
+        if tuple(params.bearing.nodes) != tuple(model.bearing_nodes) or params.rub.node != model.rub_node:
+            raise ValueError(f"force parameters for bearing nodes {tuple(params.bearing.nodes)} and rub node "
+                             f"{params.rub.node}, but the model was reduced for {tuple(model.bearing_nodes)} "
+                             f"and {model.rub_node}: the nodes are part of the model")
+
+    def _pack_structure(self, red: ReducedModel) -> None:
+        """The reduced model's arrays as the kernel takes them (premultiplied by the lateral M⁻¹)."""
         nl = red.n_lateral
         lat = slice(0, nl)
         tor = slice(nl, red.n)
         # The lateral block is what the Rosenbrock kernel integrates; torsion is one-way coupled (MODEL.md
         # §6.4) and advanced mode by mode (M_tt = I for mass-normalised modes).
         Minv = np.linalg.inv(red.M[lat, lat])
-        self._AK = np.ascontiguousarray(Minv @ red.K[lat, lat])
-        self._AC = np.ascontiguousarray(Minv @ red.C[lat, lat])
-        self._AG = np.ascontiguousarray(Minv @ red.G[lat, lat])
+        self._minv = Minv
+        self._minv_k = np.ascontiguousarray(Minv @ red.K[lat, lat])
+        self._minv_c = np.ascontiguousarray(Minv @ red.C[lat, lat])
+        self._minv_g = np.ascontiguousarray(Minv @ red.G[lat, lat])
         self._nl = nl
         bidx = np.asarray(red.bidx, dtype=np.int64)
         B = np.zeros((nl, 6))
         for j in range(6):
             B[bidx[j], j] = 1.0  # a rub node that is also a bearing node adds onto the same coordinate
-        self._BB = np.ascontiguousarray(Minv @ B)
+        self._minv_force_input = np.ascontiguousarray(Minv @ B)
         self._bidx = bidx
-        self._f0 = Minv @ red.f_gravity[lat]
+        self._gravity_accel = Minv @ red.f_gravity[lat]
+        self._torsion_w2 = np.ascontiguousarray(np.diag(red.K[tor, tor]))
+        self._torsion_c = np.ascontiguousarray(np.diag(red.C[tor, tor]))
+        self._torsion_rub_input = np.ascontiguousarray(rub_torque_input(red)[tor])
+
+    def _pack_forces(self, params: ForceParameters) -> tuple[np.ndarray, np.ndarray]:
+        """The kernel's parameter vector (layout ``kernel.FP_*``) and unbalance input [Pc, Ps] of ``params``
+        (force laws plus the solver settings that share the vector)."""
+        red = self.reduced
+        b, r = params.bearing, params.rub
+        lat = slice(0, self._nl)
+        Minv = self._minv
         # Pc, Ps: the unbalance of all disks combined, so the kernel needs one sin/cos of φ per call.
-        P = np.zeros((nl, 2))
-        for u in red.model.unbalances:
+        P = np.zeros((self._nl, 2))
+        for u in params.unbalances:
             ux, uy = Minv @ red.physical(u.node, X)[lat], Minv @ red.physical(u.node, Y)[lat]
             cb, sb = np.cos(u.phase_rad), np.sin(u.phase_rad)
             P[:, 0] += u.moment * (cb * ux + sb * uy)
             P[:, 1] += u.moment * (-sb * ux + cb * uy)
-        self._P = P
-        self._tw2 = np.ascontiguousarray(np.diag(red.K[tor, tor]))
-        self._tc = np.ascontiguousarray(np.diag(red.C[tor, tor]))
-        self._tg = np.ascontiguousarray(rub_torque_input(red)[tor])
         fp = np.zeros(kn.FP_SIZE)
         fp[kn.FP_BEARING_MODEL] = 0.0 if b.model == "capone" else 1.0
         fp[kn.FP_MU], fp[kn.FP_R], fp[kn.FP_L], fp[kn.FP_C] = b.viscosity, b.radius, b.length, b.clearance
@@ -210,37 +259,41 @@ class Simulator:
         fp[kn.FP_RUB_ON] = 1.0 if r.enabled else 0.0
         fp[kn.FP_RUB_DELTA], fp[kn.FP_RUB_K], fp[kn.FP_RUB_F] = r.clearance, r.stiffness, r.friction
         fp[kn.FP_RUB_ALPHA], fp[kn.FP_RUB_VEPS] = r.dissipation, r.friction_velocity
-        rub_disk = cfg.disk2 if cfg.disk2.node == r.node else cfg.disk1 if cfg.disk1.node == r.node else None
-        fp[kn.FP_RUB_R2] = rub_disk.radius if rub_disk is not None else cfg.shaft.diameter / 2
-        fp[kn.FP_RAMP_TERM] = 1.0 if cfg.unbalance.ramp_term else 0.0
+        fp[kn.FP_RUB_R2] = params.rub_radius_m
+        fp[kn.FP_RAMP_TERM] = 1.0 if params.ramp_term else 0.0
         fp[kn.FP_RTOL] = self.rtol
-        fp[kn.FP_STEPS_PER_REV] = steps_per_rev
-        fp[kn.FP_DIVERGENCE_EPS] = cfg.solver.divergence_eps
+        fp[kn.FP_STEPS_PER_REV] = self._steps_per_rev_min
+        fp[kn.FP_DIVERGENCE_EPS] = red.model.config.solver.divergence_eps
         fp[kn.FP_H_MIN] = 1e-10
-        self._fp = fp
-        # Error scale: each coordinate's typical amplitude, so the tolerance is relative to the motion it
-        # can have rather than to its (often near-zero) current value. Boundary coordinates: the bearing
-        # clearance; modes: the amplitude that moves some node by one clearance; velocities: that times Ω.
+        return fp, P
+
+    def _error_scale(self, red: ReducedModel, params: ForceParameters) -> np.ndarray:
+        """Each lateral state component's typical amplitude, so the tolerance is relative to the motion it
+        can have rather than to its (often near-zero) current value. Boundary coordinates: the bearing
+        clearance; modes: the amplitude that moves some node by one clearance; velocities: that times Ω."""
+        nl = self._nl
+        clearance = params.bearing.clearance
         T = red.T
         trans = red.model.lateral[np.isin(red.model.lateral % 5, (X, Y))]
         w_ref = max(float(self._profile.knots_omega.max()), 100.0)
         scale = np.empty(2 * nl)
         for k in range(nl):
-            typ = b.clearance / max(np.abs(T[trans, k]).max(), 1e-12) if k >= 6 else b.clearance
+            typ = clearance / max(np.abs(T[trans, k]).max(), 1e-12) if k >= 6 else clearance
             scale[k] = typ
             scale[nl + k] = typ * w_ref
-        self._scale = scale
+        return scale
 
     def static_reduced_state(self, speed_rpm: float) -> np.ndarray:
         """Reduced coordinates of the static equilibrium at ``speed_rpm`` (journals as in MODEL.md §9.4)."""
         red = self.reduced
         model = red.model
-        q_full = static_deflection(model, speed_rpm)
-        if model.config.bearing.model == "linear":
+        bearing = self._params.bearing
+        q_full = static_deflection(model, speed_rpm, bearing=bearing)
+        if bearing.model == "linear":
             n_lat = red.n_lateral
             Kb = np.zeros((red.n, red.n))
             for j in range(4):
-                Kb[red.bidx[j], red.bidx[j]] = model.config.bearing.linear_stiffness
+                Kb[red.bidx[j], red.bidx[j]] = bearing.linear_stiffness
             eta = np.zeros(red.n)
             eta[:n_lat] = np.linalg.solve((red.K + Kb)[:n_lat, :n_lat], red.f_gravity[:n_lat])
             return eta
@@ -258,15 +311,21 @@ class Simulator:
         p = self._profile
         omega = float(p.omega(t))
         AB = np.empty((self._nl, 2 * self._nl))
-        kn.linear_matrix(self._AK, self._AC, self._AG, omega, AB)
-        return kn.rhs(t, z, dz, AB, omega, self._AG, self._BB, self._f0, self._P, self._bidx, self._fp,
-                      p.knots_t, p.knots_omega, p.knots_phase, np.empty(6), np.empty(6), np.empty(6))
+        kn.linear_matrix(self._minv_k, self._minv_c, self._minv_g, omega, AB)
+        return self._rhs(t, z, dz, AB, omega)
+
+    def _rhs(self, t: float, z: np.ndarray, dz: np.ndarray, AB: np.ndarray, om_ref: float) -> float:
+        """`kernel.rhs` on this simulator's arrays (the parameters in force, the current profile)."""
+        p = self._profile
+        return kn.rhs(t, z, dz, AB, om_ref, self._minv_g, self._minv_force_input, self._gravity_accel,
+                      self._unbalance_input, self._bidx, self._kernel_params, p.knots_t, p.knots_omega,
+                      p.knots_phase, np.empty(6), np.empty(6), np.empty(6))
 
     # -- stepping --------------------------------------------------------------------------------------
     @property
     def t_s(self) -> float:
         """Time of the next output sample (s): where the next chunk starts."""
-        return self._ist[kn.IS_NEXT_SAMPLE] / self.fs_hz
+        return self._counters[kn.IS_NEXT_SAMPLE] / self.fs_hz
 
     @property
     def profile(self) -> SpeedProfile:
@@ -275,7 +334,7 @@ class Simulator:
     @property
     def integrator_t_s(self) -> float:
         """Time the integrator has reached (s): at or up to one step past the last output sample."""
-        return float(self._ts[kn.TS_T])
+        return float(self._step_control[kn.TS_T])
 
     @property
     def earliest_change_s(self) -> float:
@@ -283,11 +342,14 @@ class Simulator:
         stay bit-identical to one that had the new profile from the start: the first output sample instant
         after the integrator's time. A knot exactly at the integrator's time would differ in the step before
         it (see `update_profile`)."""
-        t_int = self.integrator_t_s
-        k = math.floor(t_int * self.fs_hz) + 1
-        while k / self.fs_hz <= t_int:  # rounding of t_int * fs
+        return self._first_sample_after(self.integrator_t_s) / self.fs_hz
+
+    def _first_sample_after(self, t_s: float) -> int:
+        """Index of the first output sample strictly after ``t_s``."""
+        k = math.floor(t_s * self.fs_hz) + 1
+        while k / self.fs_hz <= t_s:  # rounding of t_s * fs
             k += 1
-        return k / self.fs_hz
+        return k
 
     @property
     def phase_rad(self) -> float:
@@ -299,9 +361,10 @@ class Simulator:
         """Typical amplitude of each lateral state component (the error-control scale), a copy."""
         return self._scale.copy()
 
-    def lateral_state(self) -> np.ndarray:
-        """Lateral state [q, v] at the integrator's current step (a copy; not at the output time)."""
-        return self._z.copy()
+    @property
+    def parameters(self) -> ForceParameters:
+        """The force parameters in force at the integrator's time."""
+        return self._params
 
     @property
     def max_eccentricity_ratio(self) -> float:
@@ -326,50 +389,57 @@ class Simulator:
     def advance_samples(self, n_samples: int) -> Chunk:
         """Integrate until ``n_samples`` more output samples exist; see `advance`."""
         n = self.reduced.n
-        k0 = int(self._ist[kn.IS_NEXT_SAMPLE])
+        k0 = int(self._counters[kn.IS_NEXT_SAMPLE])
         out = np.empty((n_samples, 2 * n))
         p = self._profile
         t_end = (k0 + n_samples) / self.fs_hz
-        revs = (p.phase(t_end + 0.05) - p.phase(self._ts[kn.TS_TPREV])) / (2 * np.pi)
+        revs = (p.phase(t_end + 0.05) - p.phase(self._step_control[kn.TS_TPREV])) / (2 * np.pi)
         n_kp = int(revs) + 8
         kp_t = np.empty(n_kp)
         kp_z = np.empty((n_kp, 2 * n))
         tab = self._tab
-        steps0, fev0 = int(self._ist[kn.IS_STEPS]), int(self._ist[kn.IS_FEVALS])
-        rej0 = int(self._ist[kn.IS_REJECTED])
+        steps0, fev0 = int(self._counters[kn.IS_STEPS]), int(self._counters[kn.IS_FEVALS])
+        rej0 = int(self._counters[kn.IS_REJECTED])
         wall0 = time.perf_counter()
         # Kernel calls of at most COLLAPSE_PIECE_S, writing into consecutive rows of the same buffers: the
         # steps do not depend on where a call ends, so the samples are those of one call.
         piece = max(1, int(round(COLLAPSE_PIECE_S * self.fs_hz)))
         k_end = k0 + n_samples
         got = got_kp = 0
-        while self._ist[kn.IS_STATUS] == kn.STATUS_OK:
-            end = min(k_end, int(self._ist[kn.IS_NEXT_SAMPLE]) + piece)
+        while self._counters[kn.IS_STATUS] == kn.STATUS_OK:
+            self._apply_due_parameters()
+            end = min(k_end, int(self._counters[kn.IS_NEXT_SAMPLE]) + piece)
+            if self._pending:
+                # Return right after the step that covers the change instant's sample (the first step
+                # ending at or after it): the change acts from that step's end.
+                end = min(end, self._pending[0][0] + 1)
             g, g_kp = kn.advance(
-                self._z, self._fz, self._zp, self._fzp, self._tors, self._ts, self._ist, self._AK, self._AC,
-                self._AG, self._BB, self._f0, self._P, self._bidx, self._fp, self._tw2, self._tc, self._tg,
-                p.knots_t, p.knots_omega, p.knots_phase, tab.a, tab.c, tab.m, tab.e, tab.alpha, tab.gamma_i,
-                tab.new_f, tab.gamma, tab.error_order, self._scale, self.fs_hz, end, out[got:], kp_t[got_kp:],
-                kp_z[got_kp:], self._stats)
+                self._z, self._fz, self._zp, self._fzp, self._tors, self._step_control, self._counters,
+                self._minv_k, self._minv_c, self._minv_g, self._minv_force_input, self._gravity_accel,
+                self._unbalance_input, self._bidx, self._kernel_params, self._torsion_w2, self._torsion_c,
+                self._torsion_rub_input, p.knots_t, p.knots_omega, p.knots_phase, tab.a,
+                tab.c, tab.m, tab.e, tab.alpha, tab.gamma_i, tab.new_f, tab.gamma, tab.error_order,
+                self._scale, self.fs_hz, end, out[got:], kp_t[got_kp:], kp_z[got_kp:], self._stats)
             got += g
             got_kp += g_kp
-            if self._ist[kn.IS_STATUS] == kn.STATUS_OK:
+            if self._counters[kn.IS_STATUS] == kn.STATUS_OK:
                 self._check_collapse()
-            if self._ist[kn.IS_NEXT_SAMPLE] >= k_end:
+                self._apply_due_parameters()
+            if self._counters[kn.IS_NEXT_SAMPLE] >= k_end:
                 break
         wall = time.perf_counter() - wall0
-        status = int(self._ist[kn.IS_STATUS])
+        status = int(self._counters[kn.IS_STATUS])
         if status != kn.STATUS_OK:
             reason = {kn.STATUS_NONFINITE: "non-finite state (NaN/inf)",
                       kn.STATUS_ECCENTRICITY: f"journal eccentricity ratio beyond solver.divergence_eps = "
-                                              f"{self._fp[kn.FP_DIVERGENCE_EPS]:g}",
+                                              f"{self._kernel_params[kn.FP_DIVERGENCE_EPS]:g}",
                       kn.STATUS_STEP_TOO_SMALL: "step size fell below 1e-10 s",
                       STATUS_STEP_COLLAPSED: self._collapse}[status]
             state = self._zp if not np.all(np.isfinite(self._z)) else self._z
-            raise DivergenceError(self._ts[kn.TS_T], state, reason)
-        self.stats.steps += int(self._ist[kn.IS_STEPS]) - steps0
-        self.stats.rejected += int(self._ist[kn.IS_REJECTED]) - rej0
-        self.stats.rhs_evaluations += int(self._ist[kn.IS_FEVALS]) - fev0
+            raise DivergenceError(self._step_control[kn.TS_T], state, reason)
+        self.stats.steps += int(self._counters[kn.IS_STEPS]) - steps0
+        self.stats.rejected += int(self._counters[kn.IS_REJECTED]) - rej0
+        self.stats.rhs_evaluations += int(self._counters[kn.IS_FEVALS]) - fev0
         self.stats.wall_s += wall
         self.stats.simulated_s += n_samples / self.fs_hz
         t = np.arange(k0, k0 + got) / self.fs_hz
@@ -382,7 +452,7 @@ class Simulator:
     def _check_collapse(self) -> None:
         """Close the collapse-check window once it holds COLLAPSE_WINDOW steps; mark a collapse in the
         status (so that, like a divergence, every later call raises until a `restore`)."""
-        t, steps = float(self._ts[kn.TS_T]), int(self._ist[kn.IS_STEPS])
+        t, steps = float(self._step_control[kn.TS_T]), int(self._counters[kn.IS_STEPS])
         t0, steps0 = self._window
         if steps - steps0 < COLLAPSE_WINDOW:
             return
@@ -393,14 +463,62 @@ class Simulator:
                               f"{steps - steps0} steps, {t_rev / h:.3g} steps per revolution (valid runs "
                               "take at most about 1000); the model is too stiff to integrate, e.g. "
                               "rub.stiffness for the rub.clearance")
-            self._ist[kn.IS_STATUS] = STATUS_STEP_COLLAPSED
+            self._counters[kn.IS_STATUS] = STATUS_STEP_COLLAPSED
         self._window = (t, steps)
+
+    def set_parameters(self, params: ForceParameters, *, at_s: float | None = None) -> None:
+        """Change the force parameters (bearing, rub, unbalance) from time ``at_s`` on; the model is kept.
+
+        ``at_s`` is rounded to the nearest output sample instant T and must lie after the integrator's time
+        (at or after `earliest_change_s`, its default). The new parameters act from the end of the first
+        integrator step that reaches T (at most one step, T_rev / steps_per_rev_min, after it; samples up
+        to there come from the old laws). Steps do not depend on where chunks end, so a change scheduled
+        before a run and the same change requested live (before the integrator reaches T) give
+        bit-identical runs. The kernel is not touched: a stop inside it would change its fast-math code.
+        Changes are applied in time order; a later call for the same instant replaces the earlier one. The
+        error scale stays the one set at construction (from the first parameters' bearing clearance).
+
+        Raises
+        ------
+        ValueError
+            If ``at_s`` is not after the integrator's time, or ``params`` has other bearing or rub nodes.
+        """
+        self._check_nodes(params)
+        t_int = self.integrator_t_s
+        at = self.earliest_change_s if at_s is None else float(at_s)
+        k = round(at * self.fs_hz) if np.isfinite(at) else 0
+        if not np.isfinite(at) or k / self.fs_hz <= t_int:
+            raise ValueError(f"a parameter change at t = {at_s} s, but the integrator is at {t_int:.9f} s: "
+                             f"the earliest is {self.earliest_change_s:.9f} s")
+        self._pending = sorted([c for c in self._pending if c[0] != k] + [(k, params)], key=lambda c: c[0])
+
+    def _apply_due_parameters(self) -> None:
+        """Swap in a pending change once its instant's sample is out, i.e. the integrator has reached the
+        instant (between kernel calls, at the end of that step)."""
+        while self._pending and self._counters[kn.IS_NEXT_SAMPLE] > self._pending[0][0]:
+            _, params = self._pending.pop(0)
+            self._params = params
+            self._kernel_params, self._unbalance_input = self._pack_forces(params)
+            self._params_log.append((self._first_sample_after(self.integrator_t_s), params))
+            # The next step starts from the derivative under the new laws (its first stage, the torsion's
+            # starting torque), evaluated as the kernel evaluates a step's end (the matrix at the step's
+            # start speed).
+            self._restart_derivative()
+
+    def _restart_derivative(self) -> None:
+        """Recompute the derivative and rub torque at the integrator's time, as at the end of a step."""
+        old = self._profile
+        om_ref = float(kn.speed_at(self._step_control[kn.TS_TPREV], old.knots_t, old.knots_omega,
+                                   old.knots_phase)[0])
+        AB = np.empty((self._nl, 2 * self._nl))
+        kn.linear_matrix(self._minv_k, self._minv_c, self._minv_g, om_ref, AB)
+        self._stats[1] = self._rhs(float(self._step_control[kn.TS_T]), self._z, self._fz, AB, om_ref)
 
     def update_profile(self, profile: SpeedProfile) -> None:
         """Replace the speed profile for the future (a live speed command); state and step size are kept.
 
-        The integrator has already used the old profile up to its current step time ``t_int =
-        snapshot().ts[kernel.TS_T]``, which may lie up to one step (T_rev / steps_per_rev_min, about 0.4 ms
+        The integrator has already used the old profile up to its current step time ``t_int`` =
+        `integrator_t_s`, which may lie up to one step (T_rev / steps_per_rev_min, about 0.4 ms
         at 6000 rpm) after the last output sample. The new profile therefore takes effect from ``t_int``, not
         from `t_s`: it must agree with the old one on ``[min(t_last, t_int), t_int]``, ``t_last`` the last
         output sample — the speed there (the samples still pending from the last step, and
@@ -423,8 +541,8 @@ class Simulator:
             raise ConfigError("speed", profile.max_rpm(),
                               f"at most solver.max_speed_rpm = {sc.max_speed_rpm:g} rpm")
         old = self._profile
-        t_int = float(self._ts[kn.TS_T])
-        k_last = max(int(self._ist[kn.IS_NEXT_SAMPLE]) - 1, self._k_first)
+        t_int = float(self._step_control[kn.TS_T])
+        k_last = max(int(self._counters[kn.IS_NEXT_SAMPLE]) - 1, self._k_first)
         t_lo = min(k_last / self.fs_hz, t_int)
         # Two piecewise-linear speeds agree on an interval iff they agree at its ends and at each knot inside.
         knots = np.concatenate([old.knots_t, profile.knots_t])
@@ -447,31 +565,36 @@ class Simulator:
         # kernel evaluates it at the end of a step; it is the last step's Hermite end slope and the next
         # step's first stage. Evaluated as the kernel does (its speed_at, the matrix at the step's start
         # speed), so that a switch reproduces, bit for bit, a run that had the new profile from the start.
-        om_ref = float(kn.speed_at(self._ts[kn.TS_TPREV], old.knots_t, old.knots_omega, old.knots_phase)[0])
+        om_ref = float(kn.speed_at(self._step_control[kn.TS_TPREV], old.knots_t, old.knots_omega,
+                                   old.knots_phase)[0])
         AB = np.empty((self._nl, 2 * self._nl))
-        kn.linear_matrix(self._AK, self._AC, self._AG, om_ref, AB)
-        p = profile
-        self._stats[1] = kn.rhs(t_int, self._z, self._fz, AB, om_ref, self._AG, self._BB, self._f0, self._P,
-                                self._bidx, self._fp, p.knots_t, p.knots_omega, p.knots_phase, np.empty(6),
-                                np.empty(6), np.empty(6))
+        kn.linear_matrix(self._minv_k, self._minv_c, self._minv_g, om_ref, AB)
+        self._stats[1] = self._rhs(t_int, self._z, self._fz, AB, om_ref)
 
     # -- state -----------------------------------------------------------------------------------------
     def snapshot(self) -> SimState:
         """A copy of the full integrator state."""
         return SimState(self.t_s, self._z.copy(), self._fz.copy(), self._zp.copy(), self._fzp.copy(),
-                        self._tors.copy(), self._ts.copy(), self._ist.copy(), self._stats.copy())
+                        self._tors.copy(), self._step_control.copy(), self._counters.copy(),
+                        self._stats.copy(), self._params)
 
     def restore(self, state: SimState) -> None:
-        """Resume from a `snapshot` (same model and profile)."""
+        """Resume from a `snapshot` (same model and profile), with its force parameters; parameter changes
+        still scheduled are dropped."""
         self._z[:] = state.z
         self._fz[:] = state.fz
         self._zp[:] = state.z_prev
         self._fzp[:] = state.fz_prev
-        self._ts[:] = state.ts
-        self._ist[:] = state.ist
+        self._step_control[:] = state.step_control
+        self._counters[:] = state.counters
+        if state.parameters is not self._params:
+            self._params = state.parameters
+            self._kernel_params, self._unbalance_input = self._pack_forces(state.parameters)
+        self._pending = []
+        self._params_log = [(int(self._counters[kn.IS_NEXT_SAMPLE]), self._params)]
         self._tors[:] = state.torsion
         self._stats[:] = state.stats
-        self._window = (float(self._ts[kn.TS_T]), int(self._ist[kn.IS_STEPS]))
+        self._window = (float(self._step_control[kn.TS_T]), int(self._counters[kn.IS_STEPS]))
 
     def set_lateral_state(self, q: np.ndarray, v: np.ndarray) -> None:
         """Replace the lateral reduced coordinates and velocities (an initial condition, a perturbation).
@@ -485,18 +608,18 @@ class Simulator:
         v = np.asarray(v, dtype=float)
         if q.shape != (nl,) or v.shape != (nl,):
             raise ValueError(f"lateral state must have {nl} coordinates and {nl} velocities")
-        k_next = int(self._ist[kn.IS_NEXT_SAMPLE])
+        k_next = int(self._counters[kn.IS_NEXT_SAMPLE])
         if k_next > self._k_first:
-            self._ts[kn.TS_T] = (k_next - 1) / self.fs_hz
+            self._step_control[kn.TS_T] = (k_next - 1) / self.fs_hz
             # Keyphasor instants after the new time were possibly passed by the discarded step: recount.
-            rev = np.floor(self._profile.phase(self._ts[kn.TS_T]) / (2 * np.pi))
-            self._ist[kn.IS_NEXT_REV] = int(rev) + 1
+            rev = np.floor(self._profile.phase(self._step_control[kn.TS_T]) / (2 * np.pi))
+            self._counters[kn.IS_NEXT_REV] = int(rev) + 1
         self._z[:nl] = q
         self._z[nl:] = v
-        self._stats[1] = self._eval_rhs(self._ts[kn.TS_T], self._z, self._fz)
+        self._stats[1] = self._eval_rhs(self._step_control[kn.TS_T], self._z, self._fz)
         self._zp[:] = self._z
         self._fzp[:] = self._fz
-        self._ts[kn.TS_TPREV] = self._ts[kn.TS_T]
+        self._step_control[kn.TS_TPREV] = self._step_control[kn.TS_T]
 
     # -- outputs ---------------------------------------------------------------------------------------
     def node_xy(self, chunk: Chunk, node: int) -> tuple[np.ndarray, np.ndarray]:
@@ -504,25 +627,36 @@ class Simulator:
         red = self.reduced
         return chunk.q @ red.physical(node, X), chunk.q @ red.physical(node, Y)
 
-    def node_vxy(self, chunk: Chunk, node: int) -> tuple[np.ndarray, np.ndarray]:
-        """Physical velocities ẋ, ẏ (m/s) of 1-based ``node`` at the chunk's samples."""
-        red = self.reduced
-        return chunk.v @ red.physical(node, X), chunk.v @ red.physical(node, Y)
+    def _parameter_spans(self, chunk: Chunk) -> list[tuple[slice, ForceParameters]]:
+        """The chunk's samples split by the parameters in force at each (a change at T acts at t >= T)."""
+        k = np.rint(chunk.t_s * chunk.fs_hz)
+        spans = []
+        for i, (k_from, params) in enumerate(self._params_log):
+            k_to = self._params_log[i + 1][0] if i + 1 < len(self._params_log) else np.inf
+            lo, hi = int(np.searchsorted(k, k_from)), int(np.searchsorted(k, k_to))
+            if hi > lo or (i == 0 and len(k) == 0):
+                spans.append((slice(lo, hi), params))
+        return spans or [(slice(0, len(k)), self._params)]
 
     def eccentricity_ratios(self, chunk: Chunk) -> np.ndarray:
         """Journal eccentricity ratio e/C of each bearing at the samples, shape (N, 2)."""
         b = self._bidx
-        C = self.reduced.model.config.bearing.clearance
+        clearance = np.empty(len(chunk.q))
+        for span, params in self._parameter_spans(chunk):
+            clearance[span] = params.bearing.clearance
         return np.stack([np.hypot(chunk.q[:, b[0]], chunk.q[:, b[1]]),
-                         np.hypot(chunk.q[:, b[2]], chunk.q[:, b[3]])], axis=1) / C
+                         np.hypot(chunk.q[:, b[2]], chunk.q[:, b[3]])], axis=1) / clearance[:, None]
 
     def contact(self, chunk: Chunk) -> RubState:
-        """Ground-truth rub state at the rub node for each sample (MODEL.md §8)."""
+        """Ground-truth rub state at the rub node for each sample (MODEL.md §8), under the parameters in
+        force at that sample."""
         b = self._bidx
         q, v = chunk.q, chunk.v
         pn, pen, mz = np.empty(len(q)), np.empty(len(q)), np.empty(len(q))
-        kn.rub_series(q[:, b[4]].copy(), q[:, b[5]].copy(), v[:, b[4]].copy(), v[:, b[5]].copy(),
-                      chunk.speed_rad_s, self._fp, pn, pen, mz)
+        for span, params in self._parameter_spans(chunk):
+            fp = self._kernel_params if params is self._params else self._pack_forces(params)[0]
+            kn.rub_series(q[span, b[4]].copy(), q[span, b[5]].copy(), v[span, b[4]].copy(),
+                          v[span, b[5]].copy(), chunk.speed_rad_s[span], fp, pn[span], pen[span], mz[span])
         return RubState(in_contact=pen > 0.0, normal_force_n=pn, penetration_m=pen, friction_torque_nm=mz)
 
 
