@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING
 from ..config import RigConfig, validate_speed_rpm
 from ..errors import ConfigError
 from ..output_paths import check_output_dir
+from ._common import check_workers
 
 if TYPE_CHECKING:
     from ..sweeps import SweepSpec
@@ -25,7 +26,7 @@ if TYPE_CHECKING:
 
 def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser) -> None:
     """Register the ``sweep`` sub-command."""
-    from ..sweeps import SWEEP_KINDS
+    from ..sweep_kinds import SWEEP_KINDS
 
     p = sub.add_parser("sweep", parents=[common], help="bifurcation sweep (Poincaré, spectra, classes)")
     p.add_argument("kind", choices=list(SWEEP_KINDS), help="swept parameter")
@@ -63,7 +64,7 @@ def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser)
     # argparse reads "-1e-3" as an option (its negative-number pattern has no exponent), so "--start -1e-3"
     # would fail as a missing argument instead of reaching the range check; accept exponent forms too.
     p._negative_number_matcher = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$")
-    p.set_defaults(func=run)
+    p.set_defaults(func=sweep_and_plot)
 
 
 def _check_speed(speed_rpm: float, cfg: RigConfig, flag: str) -> None:
@@ -120,16 +121,16 @@ def _show_values(text: str) -> list[float]:
     return out
 
 
-def run(args: argparse.Namespace, cfg: RigConfig) -> int:
+def sweep_and_plot(args: argparse.Namespace, cfg: RigConfig) -> int:
     """Run the sweep, write its files, print the summary."""
     from ..progress import ProgressBar
     from ..sweep_io import save_sweep
+    from ..sweep_kinds import SWEEP_KINDS
     from ..sweep_plots import nearest, plot_bifurcation, plot_state
     from ..sweep_runner import check_scheduler_address, run_sweep
-    from ..sweeps import SweepSpec, config_for
+    from ..sweeps import SweepSpec
 
-    if args.workers is not None and args.workers < 1:
-        raise ConfigError("--workers", args.workers, "an integer >= 1")
+    check_workers(args.workers)
     if args.scheduler is not None:
         check_scheduler_address(args.scheduler)
     if not (math.isfinite(args.connect_timeout) and args.connect_timeout > 0):
@@ -137,8 +138,9 @@ def run(args: argparse.Namespace, cfg: RigConfig) -> int:
     check_output_dir(args.out, "--out")
     show = _show_values(args.show)
     # Checked before SweepSpec, whose own check (> 0) does not know the rig's range: one range per flag.
-    _check_speed(args.start if args.kind == "speed" else args.speed_rpm, cfg,
-                 "--start" if args.kind == "speed" else "--speed-rpm")
+    kind = SWEEP_KINDS[args.kind]
+    _check_speed(args.start if kind.is_speed else args.speed_rpm, cfg,
+                 "--start" if kind.is_speed else "--speed-rpm")
     directions = ("up", "down") if args.direction == "both" else (args.direction,)
     spec = SweepSpec.from_range(args.kind, args.start, args.stop, args.step, speed_rpm=args.speed_rpm,
                                 transient_revs=args.transient_revs, recorded_revs=args.recorded_revs,
@@ -146,14 +148,14 @@ def run(args: argparse.Namespace, cfg: RigConfig) -> int:
                                 directions=directions, lyapunov=args.lyapunov, rtol=args.rtol)
     # Both ends of the range: the values in between are valid when the ends are (every check is a range).
     ends = (("--start", spec.values[0]), ("--stop", spec.values[-1]))
-    if args.kind == "speed":
+    if kind.is_speed:
         for flag, v in ends:
             _check_speed(v, cfg, flag)
     else:
         _check_speed(args.speed_rpm, cfg, "--speed-rpm")
         for flag, v in ends:
             try:
-                config_for(cfg, args.kind, v)  # the same validation as --set
+                kind.config_for(cfg, v)  # the same validation as --set
             except ConfigError as err:
                 raise ConfigError(flag, v, f"{err.valid} ({err.key})") from None
     workers = args.workers or os.cpu_count() or 1
@@ -169,7 +171,7 @@ def run(args: argparse.Namespace, cfg: RigConfig) -> int:
     files.append(plot_bifurcation(args.out / "bifurcation.png", result))
     for v in show:
         p = nearest(result.points, v)
-        delta = cfg.rub.clearance if args.kind != "gap" else p.value
+        delta = kind.config_for(cfg, p.value).rub.clearance  # the stator circle: δ swept or set
         files.append(plot_state(args.out / f"state_{args.kind}_{p.value:.6g}.png", p, delta,
                                 title=f"{args.kind} = {p.value:.6g} ({p.direction})"))
     summary = result.summary()
