@@ -632,9 +632,11 @@ class Simulator:
         k = np.rint(chunk.t_s * chunk.fs_hz)
         spans = []
         for i, (k_from, params) in enumerate(self._params_log):
+            # The first entry also covers anything earlier (a chunk from before a `restore`).
+            lo = 0 if i == 0 else int(np.searchsorted(k, k_from))
             k_to = self._params_log[i + 1][0] if i + 1 < len(self._params_log) else np.inf
-            lo, hi = int(np.searchsorted(k, k_from)), int(np.searchsorted(k, k_to))
-            if hi > lo or (i == 0 and len(k) == 0):
+            hi = int(np.searchsorted(k, k_to))
+            if hi > lo:
                 spans.append((slice(lo, hi), params))
         return spans or [(slice(0, len(k)), self._params)]
 
