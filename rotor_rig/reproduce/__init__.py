@@ -32,14 +32,16 @@ Matching rules (all thresholds are module constants, stated in the README):
 The classifier (:mod:`rotor_rig.classify`) is used as it is; nothing here adjusts it per row.
 
 Package layout: `claims` (the studies and the claims table), `rules` (matching rules on one run),
-`judging` (a verdict per claim), `runs` (the sweeps, figures and data), `report` (the README).
+`judging` (a verdict per claim), `results` (the settings and what a reproduction made), `runs` (the sweeps,
+figures and data), `report` (the README).
 """
 
 from .claims import CLAIMS, STUDIES, Claim, Study
 from .judging import Verdict, evaluate
 from .report import write_readme
+from .results import Reproduction, ReproductionSettings
 from .rules import lines, motion, rub
-from .runs import Reproduction, ReproductionSettings, reproduce, study_values
+from .runs import reproduce, study_values
 
 __all__ = [
     "CLAIMS",

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 from .. import __version__
 from ..config import RigConfig, config_to_dict, load_config
@@ -13,6 +12,7 @@ from .claims import (
     STUDIES,
     Study,
 )
+from .results import Reproduction
 from .rules import (
     CRITICAL_TOL,
     LINE_MIN_REL,
@@ -24,10 +24,6 @@ from .rules import (
 
 # ----------------------------------------------------------------------------------------------------------
 # README
-
-if TYPE_CHECKING:  # annotations only: runs.reproduce calls write_readme
-    from .runs import Reproduction
-
 
 def _config_changes(cfg: RigConfig) -> list[str]:
     """``key = value (nan2025: value)`` for every key that differs from the shipped default preset."""
