@@ -195,17 +195,21 @@ class CdrDecoder:
         count = struct.Struct(order + "I")
         if f.array == "":
             return self._element_reader(f.type, order, stack)
+
+        def element_count(buf: bytes, pos: int) -> tuple[int, int]:
+            """A sequence's 4-aligned uint32 length, or an array's fixed one; and the position after it."""
+            if f.array != "seq":
+                return f.length, pos
+            pos += -(pos - _HEADER) % 4
+            (n,) = count.unpack_from(buf, pos)
+            return n, pos + 4
+
         if f.type in _PRIMITIVES:
             _, dtype_char, size = _PRIMITIVES[f.type]
             dtype = np.dtype(dtype_char if size == 1 else order + dtype_char)
 
             def read_array(buf: bytes, pos: int) -> tuple[np.ndarray, int]:
-                if f.array == "seq":
-                    pos += -(pos - _HEADER) % 4
-                    (n,) = count.unpack_from(buf, pos)
-                    pos += 4
-                else:
-                    n = f.length
+                n, pos = element_count(buf, pos)
                 if n:
                     pos += -(pos - _HEADER) % size
                 end = pos + n * size
@@ -218,12 +222,7 @@ class CdrDecoder:
         element = self._element_reader(f.type, order, stack)
 
         def read_list(buf: bytes, pos: int) -> tuple[list[Any], int]:
-            if f.array == "seq":
-                pos += -(pos - _HEADER) % 4
-                (n,) = count.unpack_from(buf, pos)
-                pos += 4
-            else:
-                n = f.length
+            n, pos = element_count(buf, pos)
             if n > len(buf):
                 raise CdrError(f"{f.name}: {n} elements run past the end of the message")
             out = []
