@@ -31,6 +31,9 @@ from rotor_rig.errors import ConfigError
 
 __all__ = [
     "BearingConfig",
+    "CrackConfig",
+    "PreloadConfig",
+    "StatorConfig",
     "DampingConfig",
     "DiskConfig",
     "GravityConfig",
@@ -71,6 +74,19 @@ MAX_GRAVITY = 100.0
 # Rub stiffness k_r [N/m^1.5]: a steel-on-steel Hertz contact of this size is about 1e10; stiffer contacts
 # only shrink the solver's step until the run cannot finish.
 MAX_RUB_STIFFNESS = 1.0e12
+# Stator offset [m]: ten times the default rub gap; beyond it the stator sits inside the disk.
+MAX_STATOR_OFFSET = 5.0e-3
+# Flexible stator: a ring of up to 100 kg on supports up to 1e10 N/m (a casing far stiffer than the 1e6-1e7
+# N/m shaft; stiffer is the rigid stator, stiffness 0) and damping up to 1e5 N s/m (overdamped at 1e10).
+MAX_STATOR_MASS = 100.0
+MAX_STATOR_STIFFNESS = 1.0e10
+MAX_STATOR_DAMPING = 1.0e5
+# Radial preload [N]: up to about 20 times the rotor's 55-N weight, past which the short-bearing film is at
+# its wall at the rig's speeds.
+MAX_PRELOAD = 1000.0
+# A crack's stiffness loss beta: Papadopoulos-Dimarogonas put 0.5 near a depth of half the diameter, beyond
+# which the shaft is broken rather than cracked (MODEL.md §16.6).
+MAX_CRACK_LOSS = 0.5
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -305,6 +321,69 @@ class RubConfig:
 
 
 @dataclass(frozen=True, slots=True)
+class StatorConfig:
+    """The stator ring the rub node rubs against (MODEL.md §16.1, §16.2).
+
+    Attributes
+    ----------
+    offset_x, offset_y : float
+        Rest position of the stator centre in the rub plane [m], in [-5e-3, 5e-3]; (0, 0) is centred on the
+        bearing axis (MODEL.md §8.1). A run-time key: it may be scheduled.
+    mass : float
+        Ring mass m_s [kg], in (0, 100]; used only when ``stiffness`` > 0. Build-time.
+    stiffness : float
+        Isotropic support stiffness k_s [N/m], in [0, 1e10]; 0 is the rigid stator (no states). Build-time.
+    damping : float
+        Support damping c_s [N s/m], in [0, 1e5]. Build-time.
+    """
+
+    offset_x: float = _num(-MAX_STATOR_OFFSET, MAX_STATOR_OFFSET, lo_closed=True, hi_closed=True, unit="m")
+    offset_y: float = _num(-MAX_STATOR_OFFSET, MAX_STATOR_OFFSET, lo_closed=True, hi_closed=True, unit="m")
+    mass: float = _num(0.0, MAX_STATOR_MASS, hi_closed=True, unit="kg")
+    stiffness: float = _num(0.0, MAX_STATOR_STIFFNESS, lo_closed=True, hi_closed=True, unit="N/m")
+    damping: float = _num(0.0, MAX_STATOR_DAMPING, lo_closed=True, hi_closed=True, unit="N s/m")
+
+
+@dataclass(frozen=True, slots=True)
+class PreloadConfig:
+    """A static radial force on one journal (MODEL.md §16.5): misalignment through the bearings.
+
+    Attributes
+    ----------
+    preload_n : float
+        Magnitude [N], in [0, 1000] (0: none). A run-time key.
+    preload_angle_deg : float
+        Direction of the force on the journal [deg], from +x towards +y (-90 pushes down, with gravity).
+        A run-time key.
+    """
+
+    preload_n: float = _num(0.0, MAX_PRELOAD, lo_closed=True, hi_closed=True, unit="N")
+    preload_angle_deg: float = _num(unit="deg")
+
+
+@dataclass(frozen=True, slots=True)
+class CrackConfig:
+    """A breathing transverse crack (MODEL.md §16.6, Mayes & Davies 1984).
+
+    Attributes
+    ----------
+    element : int
+        1-based shaft element, 0..``shaft.n_elements`` (0: no crack). Build-time: its DOFs become boundary
+        DOFs of the reduction.
+    stiffness_loss : float
+        beta, the fraction of the element's bending stiffness lost across the open crack, in [0, 0.5].
+        A run-time key (crack growth).
+    angle_deg : float
+        gamma, the crack's normal from the keyphasor mark, in the shaft's direction of rotation [deg].
+        Build-time.
+    """
+
+    element: int = _int(0, _N_ELEMENTS)
+    stiffness_loss: float = _num(0.0, MAX_CRACK_LOSS, lo_closed=True, hi_closed=True)
+    angle_deg: float = _num(unit="deg")
+
+
+@dataclass(frozen=True, slots=True)
 class DampingConfig:
     """Rayleigh damping C = a M + b K (MODEL.md §7).
 
@@ -400,7 +479,11 @@ _SECTIONS: dict[str, type] = {
     "disk2": DiskConfig,
     "unbalance": UnbalanceConfig,
     "bearing": BearingConfig,
+    "bearing1": PreloadConfig,
+    "bearing2": PreloadConfig,
     "rub": RubConfig,
+    "stator": StatorConfig,
+    "crack": CrackConfig,
     "damping": DampingConfig,
     "torsion": TorsionConfig,
     "gravity": GravityConfig,
@@ -418,8 +501,9 @@ class RigConfig:
 
     Attributes
     ----------
-    shaft, disk1, disk2, unbalance, bearing, rub, damping, torsion, gravity, reduction, solver
-        One frozen dataclass per TOML section.
+    shaft, disk1, disk2, unbalance, bearing, bearing1, bearing2, rub, stator, crack, damping, torsion,
+    gravity, reduction, solver
+        One frozen dataclass per TOML section (``bearing1``, ``bearing2``: each journal's preload).
     """
 
     shaft: ShaftConfig
@@ -427,7 +511,11 @@ class RigConfig:
     disk2: DiskConfig
     unbalance: UnbalanceConfig
     bearing: BearingConfig
+    bearing1: PreloadConfig
+    bearing2: PreloadConfig
     rub: RubConfig
+    stator: StatorConfig
+    crack: CrackConfig
     damping: DampingConfig
     torsion: TorsionConfig
     gravity: GravityConfig

@@ -7,6 +7,7 @@ equilibrium of each speed; with ``"linear"`` they are the isotropic spring/dampe
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -17,6 +18,7 @@ from .config import BearingConfig
 from .errors import ConfigError
 from .fe.assembly import X, Y, dof
 from .forces.capone import StaticEquilibrium, capone_static_equilibrium, linearized_coefficients
+from .forces.parameters import ForceParameters
 from .model import RotorModel
 from .speed import RPM
 
@@ -34,35 +36,60 @@ class BearingState:
     C: np.ndarray
 
 
-def bearing_states(model: RotorModel, speed_rpm: float, *, bearing: BearingConfig | None = None
-                   ) -> list[BearingState]:
+def bearing_states(model: RotorModel, speed_rpm: float, *, bearing: BearingConfig | None = None,
+                   preloads: Sequence[tuple[float, float]] | None = None) -> list[BearingState]:
     """Static equilibrium and linearised K, C of each bearing at ``speed_rpm`` (MODEL.md §9.4, §9.6).
 
-    ``bearing`` replaces the model's configured bearing parameters (a run's `ForceParameters.bearing`).
+    ``bearing`` replaces the model's configured bearing parameters (a run's `ForceParameters.bearing`),
+    ``preloads`` its journal preloads (Fx, Fy) in N (default: ``bearing1``/``bearing2`` of the config).
+    A preload is applied at the journal itself, so it does not bend the shaft: each film carries its
+    share of the weight plus its preload (MODEL.md §16.5). The short-bearing film is isotropic, so its
+    equilibrium under a load in any direction is the §9.4 one for the load's magnitude, turned with it.
     """
     b = model.config.bearing if bearing is None else bearing
+    if preloads is None:
+        preloads = ForceParameters.from_config(model.config).preloads_n
     loads = model.static_bearing_loads()
     out = []
-    for node, w in zip(model.bearing_nodes, loads, strict=True):
+    for node, w, (px, py) in zip(model.bearing_nodes, loads, preloads, strict=True):
+        # The static force on the journal: weight share w along -y plus the preload.
+        lx, ly = px, py - w
         if b.model == "linear":
             k, c = b.linear_stiffness, b.linear_damping
-            out.append(BearingState(node, float(w), 0.0, -w / k, w / k / b.clearance, k * np.eye(2),
-                                    c * np.eye(2)))
+            out.append(BearingState(node, float(w), lx / k, ly / k, math.hypot(lx, ly) / k / b.clearance,
+                                    k * np.eye(2), c * np.eye(2)))
             continue
         if speed_rpm <= 0:
             raise ConfigError("--speed-rpm", speed_rpm,
                               "the oil film needs a speed > 0 rpm (capone bearings)")
         omega = speed_rpm * RPM
-        eq = _film_equilibrium(b, node, float(w), speed_rpm)
-        K, C = linearized_coefficients(eq.x, eq.y, omega, b.viscosity, b.radius, b.length, b.clearance,
+        if px == 0.0 and py == 0.0:
+            eq = _film_equilibrium(b, node, float(w), speed_rpm)
+            x, y = eq.x, eq.y
+        else:
+            eq = _film_equilibrium(b, node, math.hypot(lx, ly), speed_rpm, preloaded=True)
+            turn = math.atan2(ly, lx) + 0.5 * math.pi  # from the -y load of §9.4 to this load's direction
+            x = eq.x * math.cos(turn) - eq.y * math.sin(turn)
+            y = eq.x * math.sin(turn) + eq.y * math.cos(turn)
+        K, C = linearized_coefficients(x, y, omega, b.viscosity, b.radius, b.length, b.clearance,
                                        b.eps_max)
-        out.append(BearingState(node, float(w), eq.x, eq.y, eq.eccentricity_ratio, K, C))
+        out.append(BearingState(node, float(w), x, y, eq.eccentricity_ratio, K, C))
     return out
 
 
-def _film_equilibrium(b: BearingConfig, node: int, load_n: float, speed_rpm: float) -> StaticEquilibrium:
+def _film_equilibrium(b: BearingConfig, node: int, load_n: float, speed_rpm: float, *,
+                      preloaded: bool = False) -> StaticEquilibrium:
     """`capone_static_equilibrium` of one bearing; a load the film cannot carry is a ConfigError naming the
     key to change (the force law's ValueError knows only its arguments)."""
+    if preloaded:
+        try:
+            return capone_static_equilibrium(load_n, speed_rpm * RPM, b.viscosity, b.radius, b.length,
+                                             b.clearance)
+        except (ValueError, ArithmeticError) as exc:
+            raise ConfigError(f"bearing{list(b.nodes).index(node) + 1}.preload_n", load_n,
+                              f"a preload the film of node {node} carries at {speed_rpm:g} rpm "
+                              f"({' '.join(str(exc).split())}): lower it, or raise the speed or "
+                              "bearing.viscosity") from None
     if not load_n >= 0.0:  # also NaN
         raise ConfigError("bearing.nodes", list(b.nodes),
                           f"bearing nodes that carry the rotor from below: node {node} would have to pull "
@@ -87,21 +114,27 @@ def _support_matrices(model: RotorModel, states: Sequence[BearingState]) -> tupl
     return Kb, Cb
 
 
-def static_deflection(model: RotorModel, speed_rpm: float, *, bearing: BearingConfig | None = None
-                      ) -> np.ndarray:
+def static_deflection(model: RotorModel, speed_rpm: float, *, bearing: BearingConfig | None = None,
+                      preloads: Sequence[tuple[float, float]] | None = None) -> np.ndarray:
     """Static deflection q0 (full DOFs) under gravity at ``speed_rpm`` (MODEL.md §10).
 
     Capone bearings: the journals sit at their §9.4 equilibria and the shaft deflects between them; linear
-    bearings: (K + K_b) q = F_g. ``bearing`` replaces the configured bearing parameters.
+    bearings: (K + K_b) q = F_g + preloads. ``bearing`` and ``preloads`` replace the configured ones
+    (`bearing_states`).
     """
     lat = model.lateral
     b = model.config.bearing if bearing is None else bearing
-    states = bearing_states(model, speed_rpm, bearing=b)
+    states = bearing_states(model, speed_rpm, bearing=b, preloads=preloads)
     q = np.zeros(model.n_dof)
     if b.model == "linear":
         Kb, _ = _support_matrices(model, states)
         Kl = (model.K + Kb)[np.ix_(lat, lat)]
-        q[lat] = np.linalg.solve(Kl, model.f_gravity[lat])
+        f = model.f_gravity.copy()
+        pre = ForceParameters.from_config(model.config).preloads_n if preloads is None else preloads
+        for node, (px, py) in zip(model.bearing_nodes, pre, strict=True):
+            f[dof(node, X)] += px
+            f[dof(node, Y)] += py
+        q[lat] = np.linalg.solve(Kl, f[lat])
         return q
     prescribed = {dof(s.node, X): s.x for s in states} | {dof(s.node, Y): s.y for s in states}
     q[lat] = solve_with_prescribed(model.K[np.ix_(lat, lat)], model.f_gravity[lat],

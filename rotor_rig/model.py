@@ -24,7 +24,7 @@ from .fe.assembly import (
     rayleigh_damping,
     torsional_dofs,
 )
-from .fe.shaft import shear_coefficient
+from .fe.shaft import shaft_element_matrices, shear_coefficient
 from .forces.parameters import ForceParameters, Unbalance
 
 
@@ -127,8 +127,7 @@ def build_model(cfg: RigConfig) -> RotorModel:
         Read-only model; bearings and rub are attached by node, not assembled into K.
     """
     s = cfg.shaft
-    shear_modulus = s.youngs_modulus / (2.0 * (1.0 + s.poisson))
-    kappa = shear_coefficient(s.poisson, s.shear_formula)
+    shear_modulus, kappa = _shear(cfg)
     M, K, G = assemble_shaft(s.n_elements, s.element_length, s.youngs_modulus, shear_modulus, s.density,
                              s.diameter, kappa)
     for disk in (cfg.disk1, cfg.disk2):
@@ -148,4 +147,18 @@ def build_model(cfg: RigConfig) -> RotorModel:
     )
 
 
-__all__ = ["RotorModel", "Unbalance", "build_model", "dof"]
+def _shear(cfg: RigConfig) -> tuple[float, float]:
+    """Shear modulus G (Pa) of the isotropic shaft material and the section's shear coefficient κ."""
+    s = cfg.shaft
+    return s.youngs_modulus / (2.0 * (1.0 + s.poisson)), shear_coefficient(s.poisson, s.shear_formula)
+
+
+def shaft_element_stiffness(cfg: RigConfig) -> np.ndarray:
+    """The 10×10 stiffness of one shaft element (the shaft is uniform: every element's is this one)."""
+    s = cfg.shaft
+    shear_modulus, kappa = _shear(cfg)
+    return shaft_element_matrices(s.youngs_modulus, shear_modulus, s.density, s.diameter, s.element_length,
+                                  kappa)[1]
+
+
+__all__ = ["RotorModel", "Unbalance", "build_model", "dof", "shaft_element_stiffness"]

@@ -10,10 +10,14 @@ by M⁻¹):
     a = −AK q − (AC + Ω AG) v + f0 + Ω² (cos φ Pc + sin φ Ps) + Ω̇ (sin φ Pc − cos φ Ps)
         + BB · F_b(q_b, v_b, Ω)
 
-F_b stacks the journal forces of the two bearings and the rub force (6 components) acting on the boundary
-coordinates ``bidx``. The torsional modes are driven one-way by the rub friction torque M_z (MODEL.md §6.4)
-and never feed back, so they are not part of the stiff Rosenbrock system: each mode is advanced exactly
-over every accepted step with M_z interpolated linearly between the step ends (`torsion_step`).
+F_b stacks the journal forces of the two bearings (film plus preload), the rub force on the rotor and, for a
+flexible stator, the rub reaction plus the support's pull towards its rest position on the stator's own
+coordinates (8 components) acting on the coordinates ``bidx``; the rub law sees the rotor's position relative
+to the stator (offset, or moving). A crack adds β f(φ) K_ξ(φ + γ) q_c on the cracked element's boundary
+coordinates ``cidx`` (MODEL.md §16.6), through ``CB``. The torsional modes are driven one-way by the rub
+friction torque M_z (MODEL.md §6.4) and never feed back, so they are not part of the stiff Rosenbrock system:
+each mode is advanced exactly over every accepted step with M_z interpolated linearly between the step ends
+(`torsion_step`).
 """
 
 from __future__ import annotations
@@ -36,7 +40,11 @@ FP_RTOL = 20
 FP_STEPS_PER_REV = 21
 FP_DIVERGENCE_EPS = 22
 FP_H_MIN = 23
-FP_SIZE = 24
+FP_STATOR_X0, FP_STATOR_Y0, FP_STATOR_FLEX, FP_STATOR_K = 24, 25, 26, 27  # MODEL.md §16.1, §16.2
+FP_PRELOAD = 28  # 28..31: (Fx, Fy) on journal 1, then journal 2 (N), MODEL.md §16.5
+FP_CRACK_ON, FP_CRACK_LOSS, FP_CRACK_GAMMA, FP_CRACK_SAG = 32, 33, 34, 35  # MODEL.md §16.6
+FP_SIZE = 36
+N_FORCES = 8  # components of F_b
 
 # Layout of the float solver-state vector `ts`.
 TS_T, TS_TPREV, TS_H, TS_ERR_OLD = 0, 1, 2, 3
@@ -105,7 +113,8 @@ def stator_force(x, y, vx, vy, omega, fp):
 
 @njit(cache=True, fastmath=FASTMATH)
 def node_force(k, x, y, vx, vy, omega, fp):
-    """Force of boundary node k (0, 1: bearings; 2: rub) and the torque (rub only)."""
+    """Force law of boundary node k (0, 1: bearing film; 2: rub, at the position relative to the stator)
+    and the torque (rub only). Constant terms (preload, the stator support's pull) are not included."""
     if k < 2:
         fx, fy = bearing_force(x, y, vx, vy, omega, fp)
         return fx, fy, 0.0
@@ -113,14 +122,36 @@ def node_force(k, x, y, vx, vy, omega, fp):
 
 
 @njit(cache=True)
-def rub_series(x, y, vx, vy, omega, fp, pn, pen, mz):
-    """Rub normal force, penetration and torque for arrays of rub-node states (ground truth output)."""
+def stator_state(qb, vb, fp):
+    """Stator centre (x, y) and velocity: its coordinates if flexible, else the fixed offset."""
+    if fp[FP_STATOR_FLEX] != 0.0:
+        return qb[6], qb[7], vb[6], vb[7]
+    return fp[FP_STATOR_X0], fp[FP_STATOR_Y0], 0.0, 0.0
+
+
+@njit(cache=True)
+def gather(z, n, bidx, qb, vb):
+    """Positions and velocities of the force coordinates ``bidx`` (0 where an index is -1)."""
+    for j in range(N_FORCES):
+        b = bidx[j]
+        if b >= 0:
+            qb[j] = z[b]
+            vb[j] = z[n + b]
+        else:
+            qb[j] = 0.0
+            vb[j] = 0.0
+
+
+@njit(cache=True)
+def rub_series(x, y, vx, vy, sx, sy, svx, svy, omega, fp, pn, pen, mz):
+    """Rub normal force, penetration and torque for arrays of rub-node and stator states (ground truth)."""
     for i in range(x.shape[0]):
         if fp[FP_RUB_ON] == 0.0:
             pn[i] = pen[i] = mz[i] = 0.0
             continue
-        _, _, m, p_n, p = rub_force(x[i], y[i], vx[i], vy[i], omega[i], fp[FP_RUB_DELTA], fp[FP_RUB_K],
-                                    fp[FP_RUB_F], fp[FP_RUB_ALPHA], fp[FP_RUB_R2], fp[FP_RUB_VEPS])
+        _, _, m, p_n, p = rub_force(x[i] - sx[i], y[i] - sy[i], vx[i] - svx[i], vy[i] - svy[i], omega[i],
+                                    fp[FP_RUB_DELTA], fp[FP_RUB_K], fp[FP_RUB_F], fp[FP_RUB_ALPHA],
+                                    fp[FP_RUB_R2], fp[FP_RUB_VEPS])
         pn[i] = p_n
         pen[i] = p
         mz[i] = m
@@ -128,14 +159,46 @@ def rub_series(x, y, vx, vy, omega, fp, pn, pen, mz):
 
 @njit(cache=True, fastmath=FASTMATH)
 def boundary_forces(qb, vb, omega, fp, out):
-    """Fill out[0:6] with the bearing and rub forces and return the rub torque M_z."""
-    mz = 0.0
-    for k in range(3):
-        fx, fy, m = node_force(k, qb[2 * k], qb[2 * k + 1], vb[2 * k], vb[2 * k + 1], omega, fp)
-        out[2 * k] = fx
-        out[2 * k + 1] = fy
-        mz += m
+    """Fill out[0:8] with the journal forces, the rub force and the stator's force; return the rub torque."""
+    for k in range(2):
+        fx, fy = bearing_force(qb[2 * k], qb[2 * k + 1], vb[2 * k], vb[2 * k + 1], omega, fp)
+        out[2 * k] = fx + fp[FP_PRELOAD + 2 * k]
+        out[2 * k + 1] = fy + fp[FP_PRELOAD + 2 * k + 1]
+    sx, sy, svx, svy = stator_state(qb, vb, fp)
+    fx, fy, mz = stator_force(qb[4] - sx, qb[5] - sy, vb[4] - svx, vb[5] - svy, omega, fp)
+    out[4] = fx
+    out[5] = fy
+    if fp[FP_STATOR_FLEX] != 0.0:
+        # m_s ẍ_s + c_s ẋ_s + k_s (x_s − x_s0) = −F_rub (MODEL.md §16.2); k_s x_s, c_s ẋ_s are in AK, AC.
+        out[6] = -fx + fp[FP_STATOR_K] * fp[FP_STATOR_X0]
+        out[7] = -fy + fp[FP_STATOR_K] * fp[FP_STATOR_Y0]
+    else:
+        out[6] = 0.0
+        out[7] = 0.0
     return mz
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def crack_matrix(phi, CK, fp, S, dS, with_derivative):
+    """S = β f K_ξ of the open crack at shaft phase φ (and dS/dφ), MODEL.md §16.6.
+
+    The crack normal ξ sits at θ = φ + γ; breathing opens it by f = (1 + cos(θ − θ_sag))/2 (Mayes & Davies),
+    θ_sag the direction of the static (gravity) deflection; K_ξ = K0 + cos 2θ Kc + sin 2θ Ks.
+    """
+    th = phi + fp[FP_CRACK_GAMMA]
+    c2 = np.cos(2.0 * th)
+    s2 = np.sin(2.0 * th)
+    psi = th - fp[FP_CRACK_SAG]
+    beta = fp[FP_CRACK_LOSS]
+    f = 0.5 * (1.0 + np.cos(psi))
+    df = -0.5 * np.sin(psi)
+    for i in range(8):
+        for j in range(8):
+            k = CK[0, i, j] + c2 * CK[1, i, j] + s2 * CK[2, i, j]
+            S[i, j] = beta * f * k
+            if with_derivative:
+                dk = 2.0 * (c2 * CK[2, i, j] - s2 * CK[1, i, j])
+                dS[i, j] = beta * (df * k + f * dk)
 
 
 @njit(cache=True, fastmath=FASTMATH)
@@ -149,17 +212,16 @@ def linear_matrix(AK, AC, AG, omega, AB):
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def rhs(t, z, dz, AB, om_ref, AG, BB, f0, P, bidx, fp, kt, kw, kphi, qb, vb, fb):
+def rhs(t, z, dz, AB, om_ref, AG, BB, f0, P, bidx, fp, kt, kw, kphi, qb, vb, fb, cidx, CK, CB, S):
     """dz/dt of the lateral model at time t (writes into dz) and the rub torque M_z.
 
-    ``AB = linear_matrix(..., om_ref)``; off ``om_ref`` (inside a ramp step) Ω AG is corrected.
+    ``AB = linear_matrix(..., om_ref)``; off ``om_ref`` (inside a ramp step) Ω AG is corrected. ``S``
+    (8 × 8) is work space for the crack.
     """
     n = AB.shape[0]
     nz = 2 * n
     omega, domega, phi = speed_at(t, kt, kw, kphi)
-    for j in range(6):
-        qb[j] = z[bidx[j]]
-        vb[j] = z[n + bidx[j]]
+    gather(z, n, bidx, qb, vb)
     mz = boundary_forces(qb, vb, omega, fp, fb)
     ramp = fp[FP_RAMP_TERM] != 0.0
     dw = omega - om_ref
@@ -175,7 +237,7 @@ def rhs(t, z, dz, AB, om_ref, AG, BB, f0, P, bidx, fp, kt, kw, kphi, qb, vb, fb)
                 g += AG[i, j] * z[n + j]
             acc += dw * g
         acc = f0[i] - acc
-        for j in range(6):
+        for j in range(N_FORCES):
             acc += BB[i, j] * fb[j]
         dz[n + i] = acc
     # Unbalance, all disks at once: a = Ω² (cos φ Pc + sin φ Ps) + Ω̇ (sin φ Pc − cos φ Ps) (MODEL.md §6.1,
@@ -190,6 +252,18 @@ def rhs(t, z, dz, AB, om_ref, AG, BB, f0, P, bidx, fp, kt, kw, kphi, qb, vb, fb)
         as_ -= domega * c
     for i in range(n):
         dz[n + i] += ac * P[i, 0] + as_ * P[i, 1]
+    if fp[FP_CRACK_ON] != 0.0:
+        crack_matrix(phi, CK, fp, S, S, False)
+        for r in range(8):
+            f = 0.0
+            for j in range(8):
+                f += S[r, j] * z[cidx[j]]
+            fb[r] = f  # fb is free again: the crack's force on its 8 DOFs
+        for i in range(n):
+            acc = 0.0
+            for r in range(8):
+                acc += CB[i, r] * fb[r]
+            dz[n + i] += acc
     return mz
 
 
@@ -197,15 +271,19 @@ def rhs(t, z, dz, AB, om_ref, AG, BB, f0, P, bidx, fp, kt, kw, kphi, qb, vb, fb)
 def boundary_jacobian(omega, qb, vb, fp, dfq, dfv, dfw, with_omega):
     """Forward-difference Jacobian of each boundary node's force law.
 
-    Each law depends only on its own node's (x, y, ẋ, ẏ) and on Ω, so the Jacobian is block diagonal:
-    dfq[k, r, c] = ∂F_r/∂q_c and dfv[k, r, c] = ∂F_r/∂v_c for node k, rows r = (Fx, Fy), columns
-    c = (x, y); dfw[k, r] = ∂F_r/∂Ω (only computed ``with_omega``, i.e. on a ramp, where it is used).
+    Each law depends only on its own node's (x, y, ẋ, ẏ) — for the rub, relative to the stator — and on Ω,
+    so the Jacobian is block diagonal: dfq[k, r, c] = ∂F_r/∂q_c and dfv[k, r, c] = ∂F_r/∂v_c for node k,
+    rows r = (Fx, Fy), columns c = (x, y); dfw[k, r] = ∂F_r/∂Ω (only computed ``with_omega``, i.e. on a
+    ramp, where it is used). The stator's own force is minus the rub's, which the caller applies.
     """
     dq = 1e-7 * fp[FP_C]
     dv = 1e-7 * fp[FP_C] * max(omega, 10.0)
     dw = 1e-7 * max(omega, 10.0)
+    sx, sy, svx, svy = stator_state(qb, vb, fp)
     for k in range(3):
         x, y, vx, vy = qb[2 * k], qb[2 * k + 1], vb[2 * k], vb[2 * k + 1]
+        if k == 2:
+            x, y, vx, vy = x - sx, y - sy, vx - svx, vy - svy
         f0x, f0y, _ = node_force(k, x, y, vx, vy, omega, fp)
         for c in range(2):
             if c == 0:
@@ -352,8 +430,8 @@ def _emit(zp, fzp, z, fz, tqp, tqdp, tq, tqd, ta_p, ta, h, theta, out, row):
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def advance(z, fz, zp, fzp, tors, ts, ist, AK, AC, AG, BB, f0, P, bidx, fp, tw2, tc, tg, kt, kw, kphi,
-            tab_a, tab_c, tab_m, tab_e, tab_alpha, tab_gi, tab_newf, gamma, elo, scale,
+def advance(z, fz, zp, fzp, tors, ts, ist, AK, AC, AG, BB, f0, P, bidx, fp, cidx, CK, CB, tw2, tc, tg,
+            kt, kw, kphi, tab_a, tab_c, tab_m, tab_e, tab_alpha, tab_gi, tab_newf, gamma, elo, scale,
             fs, sample_end, out, kp_t, kp_z, stats):
     """Integrate until every output sample with index < sample_end has been produced.
 
@@ -389,9 +467,13 @@ def advance(z, fz, zp, fzp, tors, ts, ist, AK, AC, AG, BB, f0, P, bidx, fp, tw2,
     Jq = np.empty((n, n))
     Jv = np.empty((n, n))
     piv = np.empty(n, dtype=np.int64)
-    qb = np.empty(6)
-    vb = np.empty(6)
-    fb = np.empty(6)
+    qb = np.empty(N_FORCES)
+    vb = np.empty(N_FORCES)
+    fb = np.empty(N_FORCES)
+    S = np.empty((8, 8))
+    dS = np.empty((8, 8))
+    crack = fp[FP_CRACK_ON] != 0.0
+    flex = fp[FP_STATOR_FLEX] != 0.0
     dfq = np.empty((3, 2, 2))
     dfv = np.empty((3, 2, 2))
     dfw = np.empty((3, 2))
@@ -427,22 +509,38 @@ def advance(z, fz, zp, fzp, tors, ts, ist, AK, AC, AG, BB, f0, P, bidx, fp, tw2,
         if t + h > t_knot:
             h = t_knot - t
         # Jacobian blocks at (t, z): Jq = ∂a/∂q, Jv = ∂a/∂v; forces act through BB's columns.
-        for j in range(6):
-            qb[j] = z[bidx[j]]
-            vb[j] = z[n + bidx[j]]
+        gather(z, n, bidx, qb, vb)
         boundary_jacobian(omega, qb, vb, fp, dfq, dfv, dfw, domega != 0.0)
         linear_matrix(AK, AC, AG, omega, AB)
+        if crack:
+            crack_matrix(phi0, CK, fp, S, dS, True)
         for i in range(n):
             for j in range(n):
                 Jq[i, j] = -AB[i, j]
                 Jv[i, j] = -AB[i, n + j]
             for k in range(3):
+                # The rub force acts on the rotor and, reversed, on a flexible stator (zero columns of BB
+                # for a rigid one); it depends on the rotor's position minus the stator's.
                 bx = BB[i, 2 * k]
                 by = BB[i, 2 * k + 1]
+                if k == 2:
+                    bx -= BB[i, 6]
+                    by -= BB[i, 7]
                 for c in range(2):
                     col = bidx[2 * k + c]
-                    Jq[i, col] += bx * dfq[k, 0, c] + by * dfq[k, 1, c]
-                    Jv[i, col] += bx * dfv[k, 0, c] + by * dfv[k, 1, c]
+                    jq = bx * dfq[k, 0, c] + by * dfq[k, 1, c]
+                    jv = bx * dfv[k, 0, c] + by * dfv[k, 1, c]
+                    Jq[i, col] += jq
+                    Jv[i, col] += jv
+                    if k == 2 and flex:
+                        Jq[i, bidx[6 + c]] -= jq
+                        Jv[i, bidx[6 + c]] -= jv
+            if crack:
+                for c in range(8):
+                    acc = 0.0
+                    for r in range(8):
+                        acc += CB[i, r] * S[r, c]
+                    Jq[i, cidx[c]] += acc
         # ∂f/∂t at fixed state: the unbalance rotates, and on a ramp Ω̇ changes gyroscopics and film forces.
         for i in range(n):
             dfdt[i] = 0.0
@@ -451,8 +549,20 @@ def advance(z, fz, zp, fzp, tors, ts, ist, AK, AC, AG, BB, f0, P, bidx, fp, tw2,
                 for j in range(n):
                     acc -= AG[i, j] * z[n + j]
                 for k in range(3):
-                    acc += BB[i, 2 * k] * dfw[k, 0] + BB[i, 2 * k + 1] * dfw[k, 1]
+                    bx = BB[i, 2 * k]
+                    by = BB[i, 2 * k + 1]
+                    if k == 2:
+                        bx -= BB[i, 6]
+                        by -= BB[i, 7]
+                    acc += bx * dfw[k, 0] + by * dfw[k, 1]
                 acc *= domega
+            if crack:
+                # The crack turns with the shaft: ∂/∂t (S q_c) = Ω dS/dφ q_c.
+                for r in range(8):
+                    f = 0.0
+                    for j in range(8):
+                        f += dS[r, j] * z[cidx[j]]
+                    acc += omega * CB[i, r] * f
             dfdt[n + i] = acc
         ramp3 = 3.0 if fp[FP_RAMP_TERM] != 0.0 else 2.0
         cs = np.cos(phi0)
@@ -488,7 +598,7 @@ def advance(z, fz, zp, fzp, tors, ts, ist, AK, AC, AG, BB, f0, P, bidx, fp, tw2,
                             acc += tab_a[st, j] * K[j, i]
                         Y[i] = acc
                     rhs(t + tab_alpha[st] * h, Y, F, AB, omega, AG, BB, f0, P, bidx, fp, kt, kw, kphi, qb, vb,
-                        fb)
+                        fb, cidx, CK, CB, S)
                     ist[IS_FEVALS] += 1
                 for i in range(nz):
                     acc = F[i] + tab_gi[st] * h * dfdt[i]
@@ -531,7 +641,8 @@ def advance(z, fz, zp, fzp, tors, ts, ist, AK, AC, AG, BB, f0, P, bidx, fp, tw2,
         t_new = t + h
         if t_knot < np.inf and t_new > t_knot - 1e-15 * max(1.0, t_knot):
             t_new = t_knot
-        mz1 = rhs(t_new, znew, F2, AB, omega, AG, BB, f0, P, bidx, fp, kt, kw, kphi, qb, vb, fb)
+        mz1 = rhs(t_new, znew, F2, AB, omega, AG, BB, f0, P, bidx, fp, kt, kw, kphi, qb, vb, fb, cidx, CK, CB,
+                  S)
         ist[IS_FEVALS] += 1
         for i in range(nz):
             zp[i] = z[i]

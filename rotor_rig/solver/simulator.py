@@ -8,6 +8,7 @@ samples, and the state can be snapshotted and restored exactly.
 
 from __future__ import annotations
 
+import bisect
 import math
 import time
 from dataclasses import dataclass
@@ -36,6 +37,9 @@ COLLAPSE_STEPS_PER_REV = 20000.0
 COLLAPSE_WINDOW = 1000
 COLLAPSE_PIECE_S = 0.01
 STATUS_STEP_COLLAPSED = 100  # set in counters[IS_STATUS] by the Simulator, never by the kernel
+# The direction of the static deflection a crack breathes against (MODEL.md §16.6): gravity acts along -y,
+# and an isotropic shaft sags along it whatever the journals' attitude.
+CRACK_SAG_ANGLE_RAD = -0.5 * np.pi
 
 
 @dataclass(frozen=True)
@@ -224,11 +228,21 @@ class Simulator:
         self._minv_g = np.ascontiguousarray(Minv @ red.G[lat, lat])
         self._nl = nl
         bidx = np.asarray(red.bidx, dtype=np.int64)
-        B = np.zeros((nl, 6))
-        for j in range(6):
-            B[bidx[j], j] = 1.0  # a rub node that is also a bearing node adds onto the same coordinate
+        B = np.zeros((nl, kn.N_FORCES))
+        for j in range(kn.N_FORCES):
+            if bidx[j] >= 0:  # a rigid stator has no coordinates (-1)
+                B[bidx[j], j] = 1.0  # a rub node that is also a bearing node adds onto the same coordinate
         self._minv_force_input = np.ascontiguousarray(Minv @ B)
         self._bidx = bidx
+        # The crack's force acts on its element's 8 boundary coordinates (MODEL.md §16.6).
+        cidx = np.asarray(red.crack_index, dtype=np.int64)
+        Bc = np.zeros((nl, 8))
+        for j, c in enumerate(cidx):
+            Bc[c, j] = 1.0
+        # Writable copies: numba compiles a read-only array as another type (a second compilation).
+        self._crack_index = np.array(cidx if len(cidx) else np.zeros(8), dtype=np.int64)
+        self._crack_input = np.ascontiguousarray(Minv @ Bc)
+        self._crack_stiffness = np.array(red.crack_stiffness, dtype=float, order="C")
         self._gravity_accel = Minv @ red.f_gravity[lat]
         self._torsion_w2 = np.ascontiguousarray(np.diag(red.K[tor, tor]))
         self._torsion_c = np.ascontiguousarray(np.diag(red.C[tor, tor]))
@@ -261,6 +275,16 @@ class Simulator:
         fp[kn.FP_RUB_ALPHA], fp[kn.FP_RUB_VEPS] = r.dissipation, r.friction_velocity
         fp[kn.FP_RUB_R2] = params.rub_radius_m
         fp[kn.FP_RAMP_TERM] = 1.0 if params.ramp_term else 0.0
+        cfg = red.model.config
+        fp[kn.FP_STATOR_X0], fp[kn.FP_STATOR_Y0] = params.stator_offset_m
+        fp[kn.FP_STATOR_FLEX] = 1.0 if red.has_flexible_stator else 0.0
+        fp[kn.FP_STATOR_K] = cfg.stator.stiffness
+        for j, (px, py) in enumerate(params.preloads_n):
+            fp[kn.FP_PRELOAD + 2 * j], fp[kn.FP_PRELOAD + 2 * j + 1] = px, py
+        fp[kn.FP_CRACK_ON] = 1.0 if red.has_crack else 0.0
+        fp[kn.FP_CRACK_LOSS] = params.crack_loss
+        fp[kn.FP_CRACK_GAMMA] = np.deg2rad(cfg.crack.angle_deg)
+        fp[kn.FP_CRACK_SAG] = CRACK_SAG_ANGLE_RAD
         fp[kn.FP_RTOL] = self.rtol
         fp[kn.FP_STEPS_PER_REV] = self._steps_per_rev_min
         fp[kn.FP_DIVERGENCE_EPS] = red.model.config.solver.divergence_eps
@@ -277,8 +301,9 @@ class Simulator:
         trans = red.model.lateral[np.isin(red.model.lateral % 5, (X, Y))]
         w_ref = max(float(self._profile.knots_omega.max()), 100.0)
         scale = np.empty(2 * nl)
+        physical = set(red.bidx[red.bidx >= 0].tolist())  # bearings, rub node, a flexible stator
         for k in range(nl):
-            typ = clearance / max(np.abs(T[trans, k]).max(), 1e-12) if k >= 6 else clearance
+            typ = clearance if k in physical else clearance / max(np.abs(T[trans, k]).max(), 1e-12)
             scale[k] = typ
             scale[nl + k] = typ * w_ref
         return scale
@@ -288,15 +313,19 @@ class Simulator:
         red = self.reduced
         model = red.model
         bearing = self._params.bearing
-        q_full = static_deflection(model, speed_rpm, bearing=bearing)
+        q_full = static_deflection(model, speed_rpm, bearing=bearing, preloads=self._params.preloads_n)
         if bearing.model == "linear":
             n_lat = red.n_lateral
             Kb = np.zeros((red.n, red.n))
             for j in range(4):
                 Kb[red.bidx[j], red.bidx[j]] = bearing.linear_stiffness
+            f = red.f_gravity[:n_lat].copy()
+            for j, (px, py) in enumerate(self._params.preloads_n):
+                f[red.bidx[2 * j]] += px
+                f[red.bidx[2 * j + 1]] += py
             eta = np.zeros(red.n)
-            eta[:n_lat] = np.linalg.solve((red.K + Kb)[:n_lat, :n_lat], red.f_gravity[:n_lat])
-            return eta
+            eta[:n_lat] = np.linalg.solve((red.K + Kb)[:n_lat, :n_lat], f)
+            return self._stator_at_rest(eta)
         # Prescribe the journal coordinates, solve the reduced statics for the rest. Exact at the boundary
         # DOFs; at interior nodes the 2-kHz basis misses ~1e-3 of the gravity sag (tests/validation).
         journal_dofs = [(nd, k) for nd in model.bearing_nodes for k in (X, Y)]
@@ -304,6 +333,14 @@ class Simulator:
         eta = np.zeros(red.n)
         n_lat = red.n_lateral
         eta[:n_lat] = solve_with_prescribed(red.K[:n_lat, :n_lat], red.f_gravity[:n_lat], prescribed)
+        return self._stator_at_rest(eta)
+
+    def _stator_at_rest(self, eta: np.ndarray) -> np.ndarray:
+        """A flexible stator starts at its rest position (the shaft's statics leave it unloaded: the
+        stator block of K carries no force)."""
+        if self.reduced.has_flexible_stator:
+            sx, sy = self.reduced.bidx[6], self.reduced.bidx[7]
+            eta[sx], eta[sy] = self._params.stator_offset_m
         return eta
 
     def _eval_rhs(self, t: float, z: np.ndarray, dz: np.ndarray) -> float:
@@ -319,7 +356,8 @@ class Simulator:
         p = self._profile
         return kn.rhs(t, z, dz, AB, om_ref, self._minv_g, self._minv_force_input, self._gravity_accel,
                       self._unbalance_input, self._bidx, self._kernel_params, p.knots_t, p.knots_omega,
-                      p.knots_phase, np.empty(6), np.empty(6), np.empty(6))
+                      p.knots_phase, np.empty(kn.N_FORCES), np.empty(kn.N_FORCES), np.empty(kn.N_FORCES),
+                      self._crack_index, self._crack_stiffness, self._crack_input, np.empty((8, 8)))
 
     # -- stepping --------------------------------------------------------------------------------------
     @property
@@ -416,7 +454,8 @@ class Simulator:
             g, g_kp = kn.advance(
                 self._z, self._fz, self._zp, self._fzp, self._tors, self._step_control, self._counters,
                 self._minv_k, self._minv_c, self._minv_g, self._minv_force_input, self._gravity_accel,
-                self._unbalance_input, self._bidx, self._kernel_params, self._torsion_w2, self._torsion_c,
+                self._unbalance_input, self._bidx, self._kernel_params, self._crack_index,
+                self._crack_stiffness, self._crack_input, self._torsion_w2, self._torsion_c,
                 self._torsion_rub_input, p.knots_t, p.knots_omega, p.knots_phase, tab.a,
                 tab.c, tab.m, tab.e, tab.alpha, tab.gamma_i, tab.new_f, tab.gamma, tab.error_order,
                 self._scale, self.fs_hz, end, out[got:], kp_t[got_kp:], kp_z[got_kp:], self._stats)
@@ -491,6 +530,12 @@ class Simulator:
             raise ValueError(f"a parameter change at t = {at_s} s, but the integrator is at {t_int:.9f} s: "
                              f"the earliest is {self.earliest_change_s:.9f} s")
         self._pending = sorted([c for c in self._pending if c[0] != k] + [(k, params)], key=lambda c: c[0])
+
+    def clear_parameter_changes(self, from_s: float) -> None:
+        """Drop the scheduled parameter changes at or after ``from_s`` (rounded to a sample instant, as
+        `set_parameters` rounds), e.g. before re-applying a fault schedule that gained an entry there."""
+        k = round(from_s * self.fs_hz)
+        self._pending = [c for c in self._pending if c[0] < k]
 
     def _apply_due_parameters(self) -> None:
         """Swap in a pending change once its instant's sample is out, i.e. the integrator has reached the
@@ -630,11 +675,19 @@ class Simulator:
     def _parameter_spans(self, chunk: Chunk) -> list[tuple[slice, ForceParameters]]:
         """The chunk's samples split by the parameters in force at each (a change at T acts at t >= T)."""
         k = np.rint(chunk.t_s * chunk.fs_hz)
+        log = self._params_log
+        if len(k) == 0:
+            return [(slice(0, 0), self._params)]
+        # Only the entries whose span can meet the chunk (a ramp leaves thousands in the log).
+        starts = [k_from for k_from, _ in log]
+        first = max(0, bisect.bisect_right(starts, k[0]) - 1)
+        last = bisect.bisect_right(starts, k[-1])
         spans = []
-        for i, (k_from, params) in enumerate(self._params_log):
+        for i in range(first, last):
+            k_from, params = log[i]
             # The first entry also covers anything earlier (a chunk from before a `restore`).
             lo = 0 if i == 0 else int(np.searchsorted(k, k_from))
-            k_to = self._params_log[i + 1][0] if i + 1 < len(self._params_log) else np.inf
+            k_to = log[i + 1][0] if i + 1 < len(log) else np.inf
             hi = int(np.searchsorted(k, k_to))
             if hi > lo:
                 spans.append((slice(lo, hi), params))
@@ -649,16 +702,33 @@ class Simulator:
         return np.stack([np.hypot(chunk.q[:, b[0]], chunk.q[:, b[1]]),
                          np.hypot(chunk.q[:, b[2]], chunk.q[:, b[3]])], axis=1) / clearance[:, None]
 
+    def stator_xy(self, chunk: Chunk) -> tuple[np.ndarray, np.ndarray]:
+        """Stator centre x, y (m) at the chunk's samples: its coordinates if flexible, else the offset in
+        force at each sample."""
+        b = self._bidx
+        if self.reduced.has_flexible_stator:
+            return chunk.q[:, b[6]].copy(), chunk.q[:, b[7]].copy()
+        x, y = np.empty(len(chunk.q)), np.empty(len(chunk.q))
+        for span, params in self._parameter_spans(chunk):
+            x[span], y[span] = params.stator_offset_m
+        return x, y
+
     def contact(self, chunk: Chunk) -> RubState:
-        """Ground-truth rub state at the rub node for each sample (MODEL.md §8), under the parameters in
-        force at that sample."""
+        """Ground-truth rub state at the rub node for each sample (MODEL.md §8, §16.1), under the parameters
+        in force at that sample."""
         b = self._bidx
         q, v = chunk.q, chunk.v
         pn, pen, mz = np.empty(len(q)), np.empty(len(q)), np.empty(len(q))
+        sx, sy = self.stator_xy(chunk)
+        if self.reduced.has_flexible_stator:
+            svx, svy = v[:, b[6]].copy(), v[:, b[7]].copy()
+        else:
+            svx = svy = np.zeros(len(q))
         for span, params in self._parameter_spans(chunk):
             fp = self._kernel_params if params is self._params else self._pack_forces(params)[0]
             kn.rub_series(q[span, b[4]].copy(), q[span, b[5]].copy(), v[span, b[4]].copy(),
-                          v[span, b[5]].copy(), chunk.speed_rad_s[span], fp, pn[span], pen[span], mz[span])
+                          v[span, b[5]].copy(), sx[span], sy[span], svx[span], svy[span],
+                          chunk.speed_rad_s[span], fp, pn[span], pen[span], mz[span])
         return RubState(in_contact=pen > 0.0, normal_force_n=pn, penetration_m=pen, friction_torque_nm=mz)
 
 

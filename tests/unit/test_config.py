@@ -36,7 +36,11 @@ SECTIONS = (
     "disk2",
     "unbalance",
     "bearing",
+    "bearing1",
+    "bearing2",
     "rub",
+    "stator",
+    "crack",
     "damping",
     "torsion",
     "gravity",
@@ -310,8 +314,8 @@ def test_unknown_section_lists_sections() -> None:
 
 def test_unknown_section_and_key_in_file(tmp_path: Path) -> None:
     f = tmp_path / "bad.toml"
-    f.write_text("[stator]\nmodulus = 2.08e9\n", encoding="utf-8")
-    with _raises("stator", "shaft"):
+    f.write_text("[casing]\nmodulus = 2.08e9\n", encoding="utf-8")
+    with _raises("casing", "shaft"):
         load_config(f)
     f.write_text("[shaft]\nlength = 0.7\n", encoding="utf-8")
     with _raises("shaft.length", "element_length"):
