@@ -3,7 +3,9 @@
 The run starts on an initial trajectory (start_s = 0) and splices each later one in at its start when that is
 still ahead of the integrator, else from the first sample instant after the integrator's time
 (`Simulator.earliest_change_s`), counted as late. So the simulated speed depends on the trajectories alone,
-not on when they arrive, and a recording reproduces from its recorded applied times.
+not on when they arrive, and a recording reproduces from its recorded applied times. Fault entries
+(`rotor_rig.faults`) are added the same way: at their time if still ahead, else from the earliest change,
+and the schedule in force, with the applied times, reproduces the run.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ from dataclasses import dataclass
 
 from ..config import RigConfig
 from ..errors import RotorRigError
+from ..faults import FaultEntry, FaultSchedule
 from ..probes import ProbeSetup
 from ..reduced_model import ReducedModel
 from ..solver.simulator import Chunk, Simulator
@@ -29,6 +32,16 @@ class Splice:
     ``rejected``: why the spliced profile was refused ("" when it is in force)."""
 
     applied_s: float
+    late_s: float
+    rejected: str = ""
+
+
+@dataclass(frozen=True)
+class FaultSplice:
+    """Where a live fault entry takes effect: ``entry`` with its applied time, ``late_s`` after the time it
+    asked for (0: on time); ``rejected``: why it was refused ("" when it is scheduled)."""
+
+    entry: FaultEntry
     late_s: float
     rejected: str = ""
 
@@ -63,25 +76,50 @@ class RigRunner:
         self.error = ""  # why the run stopped ("" while it runs)
         self.trajectory: SpeedTrajectory | None = None  # the trajectory in force
         self.applied_s = 0.0  # when it took effect
+        self.faults = FaultSchedule.empty()  # the fault schedule in force, entries at their applied times
         self._ready: deque[tuple[int, RigOutputs]] = deque()
         self.last_chunk: Chunk | None = None  # the solver's chunk last computed (for offline ground truth)
 
     # -- trajectories ----------------------------------------------------------------------------------------
-    def start(self, trajectory: SpeedTrajectory, profile: SpeedProfile | None = None) -> None:
-        """Start at t = 0 on ``trajectory`` (or on ``profile``, the exact profile it was written from).
+    def start(self, trajectory: SpeedTrajectory, profile: SpeedProfile | None = None,
+              faults: FaultSchedule | None = None) -> None:
+        """Start at t = 0 on ``trajectory`` (or on ``profile``, the exact profile it was written from), with
+        the fault schedule ``faults``.
 
         Raises
         ------
         RotorRigError
-            If the simulator refuses the start (``error`` says why).
+            If the simulator refuses the start or the schedule (``error`` says why).
         """
+        faults = FaultSchedule.empty() if faults is None else faults
         try:
-            self.sim = Simulator(self.reduced, profile if profile is not None else trajectory.profile())
+            sim = Simulator(self.reduced, profile if profile is not None else trajectory.profile(),
+                            params=faults.parameters_at(self.cfg, 0.0))
+            faults.apply(sim, self.cfg)
         except RotorRigError as e:
             self.error = f"simulation stopped at t = 0.0000 s: initial trajectory rejected: {e}"
             raise
+        self.sim = sim
         self.error = ""
         self.trajectory, self.applied_s = trajectory, 0.0
+        self.faults = faults
+
+    def add_fault(self, entry: FaultEntry) -> FaultSplice:
+        """Schedule a live fault entry: at its time if the integrator has not reached it, else from
+        `Simulator.earliest_change_s` (late). A refused entry (a key that cannot be scheduled, a value out
+        of range) leaves the schedule as it was and says why."""
+        sim = self._running()
+        at = entry.t_s if entry.t_s >= sim.earliest_change_s else sim.earliest_change_s
+        applied = FaultEntry(at, entry.key, entry.value, entry.ramp_s)
+        late = at - entry.t_s if at > entry.t_s else 0.0
+        schedule = self.faults.appended(applied)
+        try:
+            schedule.check(self.cfg)
+            schedule.apply(sim, self.cfg, from_s=at)
+        except (RotorRigError, ValueError) as e:
+            return FaultSplice(applied, late, str(e))
+        self.faults = schedule
+        return FaultSplice(applied, late)
 
     def splice(self, trajectory: SpeedTrajectory) -> Splice:
         """Splice ``trajectory`` into the running profile: at its start if the integrator has not reached it,
