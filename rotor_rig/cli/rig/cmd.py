@@ -125,6 +125,7 @@ def _await_restart(rclpy: Any, node: Any, stats: list[Any], before: int, message
 
 
 def _send_command(rclpy: Any, node: Any, args: argparse.Namespace) -> int:
+    from rclpy.node import NodeNameNonExistentError
     from rclpy.qos import QoSProfile
     from rotor_rig_msgs.msg import SpeedCommand
 
@@ -149,19 +150,30 @@ def _send_command(rclpy: Any, node: Any, args: argparse.Namespace) -> int:
     deadline = time.monotonic() + args.timeout
     # Matched with every subscriber the graph shows (the speed node, a recorder), and the latched status
     # received, so the answer is the first status after it. A recorder the graph already knows as a node
-    # must also show its subscription: on a loaded host its endpoints are discovered after its participant,
-    # and a command sent before that match is missing from the bag. A recorder told not to record commands
-    # never shows one: RECORDER_GRACE_S bounds that wait.
+    # must also show its subscription: on a loaded host its endpoints are discovered seconds after its
+    # participant, and a command sent before that match is missing from the bag. So the wait lasts until
+    # the recorder's endpoints are seen at all (up to --timeout), then RECORDER_GRACE_S more for the
+    # command topic among them: a recorder told not to record commands never shows that one.
     since: list[float] = []
+
+    def recorder_seen() -> bool:
+        try:
+            return bool(node.get_subscriber_names_and_types_by_node(RECORDER, "/"))
+        except NodeNameNonExistentError:
+            return False
 
     def matched() -> bool:
         n = pub.get_subscription_count()
         if n == 0 or n < node.count_subscribers(ct.name) or not statuses:
             return False
+        if RECORDER not in node.get_node_names():
+            return True
+        if any(i.node_name == RECORDER for i in node.get_subscriptions_info_by_topic(ct.name)):
+            return True
+        if not recorder_seen():
+            return False
         since[:] = since or [time.monotonic()]
-        if RECORDER in node.get_node_names() and time.monotonic() - since[0] < RECORDER_GRACE_S:
-            return any(i.node_name == RECORDER for i in node.get_subscriptions_info_by_topic(ct.name))
-        return True
+        return time.monotonic() - since[0] >= RECORDER_GRACE_S
 
     ok = _spin_for(rclpy, node, matched, deadline)
     if not ok:
@@ -179,7 +191,9 @@ def _send_command(rclpy: Any, node: Any, args: argparse.Namespace) -> int:
     from rclpy.duration import Duration
 
     # The recorder has it too before we go (reliable writers: every matched reader acknowledged it).
-    pub.wait_for_all_acked(Duration(seconds=max(1.0, deadline - time.monotonic())))
+    if not pub.wait_for_all_acked(Duration(seconds=max(1.0, deadline - time.monotonic()))):
+        print(f"rotor-rig: {name}: not every subscriber acknowledged the command within --timeout "
+              f"{args.timeout:g} s; a recorder may lack it", file=sys.stderr)
     s = answer[0]
     if not s.accepted:
         print(f"rotor-rig: {name} rejected: {s.reason}", file=sys.stderr)
