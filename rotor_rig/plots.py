@@ -53,13 +53,16 @@ def _new_figure(figsize: tuple[float, float]) -> Figure:
     return fig
 
 
-def _circle(ax: Axes, radius: float, scale: float, **style: object) -> None:
+def _circle(ax: Axes, radius: float, scale: float, center: tuple[float, float] = (0.0, 0.0),
+            **style: object) -> None:
     th = np.linspace(0.0, 2 * np.pi, 361)
-    ax.plot(scale * radius * np.cos(th), scale * radius * np.sin(th), **style)
+    ax.plot(scale * (center[0] + radius * np.cos(th)), scale * (center[1] + radius * np.sin(th)), **style)
 
 
-def plot_orbit(ax: Axes, x: np.ndarray, y: np.ndarray, clearance: float | None) -> Axes:
-    """Draw an orbit (blue) inside the stator circle r = ``clearance`` (red), axes equal.
+def plot_orbit(ax: Axes, x: np.ndarray, y: np.ndarray, clearance: float | None,
+               center: tuple[float, float] = (0.0, 0.0)) -> Axes:
+    """Draw an orbit (blue) inside the stator circle of radius ``clearance`` about ``center`` (red), axes
+    equal.
 
     Parameters
     ----------
@@ -69,6 +72,8 @@ def plot_orbit(ax: Axes, x: np.ndarray, y: np.ndarray, clearance: float | None) 
         Orbit coordinates [m], shape (N,).
     clearance : float or None
         Radius of the stator circle ("boundary") [m]; ``None`` draws no circle.
+    center : tuple of float
+        The stator centre [m]: the bearing axis (0, 0) unless the stator is offset (MODEL.md §16.1).
 
     Returns
     -------
@@ -78,11 +83,13 @@ def plot_orbit(ax: Axes, x: np.ndarray, y: np.ndarray, clearance: float | None) 
     x = np.asarray(x, dtype=float)
     y = np.asarray(y, dtype=float)
     r_max = float(np.hypot(x, y).max()) if len(x) else 0.0
-    scale, unit = _length_scale(max(r_max, clearance or 0.0))
+    scale, unit = _length_scale(max(r_max, (clearance or 0.0) + float(np.hypot(*center))))
     ax.plot(scale * x, scale * y, color=ORBIT_COLOR, lw=0.7, label="orbit")
     if clearance is not None:
-        _circle(ax, clearance, scale, color=STATOR_COLOR, lw=1.2,
-                label=f"stator, δ = {scale * clearance:.4g} {unit}")
+        offset = "" if center == (0.0, 0.0) else (f", centre ({scale * center[0]:.4g}, "
+                                                  f"{scale * center[1]:.4g}) {unit}")
+        _circle(ax, clearance, scale, center, color=STATOR_COLOR, lw=1.2,
+                label=f"stator, δ = {scale * clearance:.4g} {unit}{offset}")
     ax.plot([0.0], [0.0], "+", color="0.4", ms=8)  # the bearing axis, where the stator is centred
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel(f"x [{unit}]")
@@ -283,6 +290,7 @@ def save_run_figures(result: SimulationResult, out_dir: str | Path) -> list[Path
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     delta = result.config.rub.clearance
+    stator = (result.config.stator.offset_x, result.config.stator.offset_y)
     rpm = result.speed_rpm
     tail = _last_revs(result, ORBIT_REVS)
     x2, y2 = result.disk2_x_m[tail], result.disk2_y_m[tail]
@@ -290,7 +298,7 @@ def save_run_figures(result: SimulationResult, out_dir: str | Path) -> list[Path
     paths = []
 
     fig = _new_figure((5.5, 5.5))
-    plot_orbit(fig.add_subplot(), x2, y2, delta).set_title(f"Disk 2 orbit, {rpm:g} rpm")
+    plot_orbit(fig.add_subplot(), x2, y2, delta, stator).set_title(f"Disk 2 orbit, {rpm:g} rpm")
     paths.append(out / "orbit.png")
     fig.savefig(paths[-1], dpi=DPI)
 
@@ -308,7 +316,7 @@ def save_run_figures(result: SimulationResult, out_dir: str | Path) -> list[Path
 
     fig = _new_figure((11.0, 9.0))
     axes = fig.subplots(2, 2)
-    plot_orbit(axes[0, 0], x2, y2, delta).set_title("Disk 2 orbit")
+    plot_orbit(axes[0, 0], x2, y2, delta, stator).set_title("Disk 2 orbit")
     plot_poincare(axes[0, 1], px, py, delta).set_title("Poincaré section")
     _draw_spectrum(axes[1, 0], result)
     axes[1, 0].set_title("spectrum of Disk 2 x")
