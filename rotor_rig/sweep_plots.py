@@ -57,12 +57,17 @@ def plot_bifurcation(path: str | Path, result: SweepResult, *, title: str | None
     return out
 
 
-def plot_state(path: str | Path, point: PointResult, clearance: float, *, title: str) -> Path:
-    """Orbit + stator circle, Poincaré section and Disk-2 x spectrum of one sweep value (MODEL.md §12.2–4)."""
+def plot_state(path: str | Path, point: PointResult, clearance: float, *, title: str,
+               center: tuple[float, float] = (0.0, 0.0)) -> Path:
+    """Orbit + stator circle, Poincaré section and Disk-2 x spectrum of one sweep value (MODEL.md §12.2–4).
+
+    ``center`` is the stator centre drawn with the orbit [m]: (0, 0) unless the stator is offset (its rest
+    position for a flexible stator, MODEL.md §16.1–16.2).
+    """
     fig = _new_figure((13.0, 4.2))
     a1, a2, a3 = fig.subplots(1, 3)
     if len(point.orbit):
-        plot_orbit(a1, point.orbit[:, 0], point.orbit[:, 1], clearance)
+        plot_orbit(a1, point.orbit[:, 0], point.orbit[:, 1], clearance, center)
         plot_poincare(a2, point.poincare[:, 0], point.poincare[:, 1], clearance)
         lines = dominant_lines(point.orders, point.amplitude, n=6, min_rel=0.02)
         plot_spectrum(a3, point.orders, point.amplitude, max_order=3.0, lines=lines)

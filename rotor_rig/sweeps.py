@@ -263,8 +263,11 @@ def run_value(cfg: RigConfig, spec: SweepSpec, value: float, direction: str,
         orders, amp = order_spectrum(x, chunk.phase_rad, POINTS_PER_REV)
         keep = orders <= MAX_ORDER + 1e-9
         extent = float(max(np.ptp(x), np.ptp(y)))
+        # The rub flag compares the distance from the stator centre with δ (MODEL.md §16.1); the recorded
+        # radius stays the one about the bearing axis (the critical-speed peak, the plots).
+        r_rub = _stator_radius(sim, chunk, x, y)
         first = classify(np.column_stack([px, py]), series=px, contact_fraction=float(contact.mean()),
-                         max_radius=float(np.hypot(x, y).max()), clearance=delta, orbit_extent=extent)
+                         max_radius=r_rub, clearance=delta, orbit_extent=extent)
         r_max = float(np.hypot(x, y).max())
         contact_frac = float(contact.mean())
         last = chunk
@@ -278,13 +281,14 @@ def run_value(cfg: RigConfig, spec: SweepSpec, value: float, direction: str,
             n0, n1 = len(contact), len(mc)
             contact_frac = float((contact.sum() + mc.sum()) / (n0 + n1))
             r_max = max(r_max, float(np.hypot(mx, my).max()))
+            r_rub = max(r_rub, _stator_radius(sim, more, mx, my))
             ecc = np.maximum(ecc, sim.eccentricity_ratios(more).max(axis=0))
             x, y = mx, my
         # Hand on the state at the last output sample, with its phase: the next value starts exactly there.
         end = (np.concatenate([last.q[-1, :nl], last.v[-1, :nl]]),
                float(np.mod(last.phase_rad[-1], 2 * np.pi)))
         section_xy = np.column_stack([px, py])
-        evidence = dict(series=px, contact_fraction=contact_frac, max_radius=r_max, clearance=delta,
+        evidence = dict(series=px, contact_fraction=contact_frac, max_radius=r_rub, clearance=delta,
                         orbit_extent=extent, spectrum=(orders[keep], amp[keep]))
         cls = classify(section_xy, **evidence)
         if spec.lyapunov == "always" or (spec.lyapunov == "auto" and _lyapunov_decides(cls)):
@@ -308,6 +312,14 @@ def run_value(cfg: RigConfig, spec: SweepSpec, value: float, direction: str,
                              np.zeros(n_bins), np.zeros((0, 2)), cls, float("nan"), float("nan"),
                              (float("nan"), float("nan")), time.perf_counter() - wall0, diverged=str(err))
         return result, None
+
+
+def _stator_radius(sim: Simulator, chunk, x: np.ndarray, y: np.ndarray) -> float:
+    """Largest distance of Disk 2 (``x``, ``y`` at the chunk's samples) from the stator centre: the offset
+    in force, or the moving centre of a flexible stator. For the centred rigid stator it is the radius
+    about the bearing axis, bit for bit."""
+    sx, sy = sim.stator_xy(chunk)
+    return float(np.hypot(x - sx, y - sy).max())
 
 
 class _Section:

@@ -139,9 +139,11 @@ def _draw(study: Study, res: SweepResult, cfg: RigConfig, sub: Path,
     fig_paths[(study.kind, None)] = made[-1].relative_to(root).as_posix()
     for v in study.show:
         p = nearest(values_of(res.points, PRIMARY) or res.points, v)
-        delta = SWEEP_KINDS[study.kind].config_for(cfg, p.value).rub.clearance  # δ swept or set
+        vcfg = SWEEP_KINDS[study.kind].config_for(cfg, p.value)
+        delta = vcfg.rub.clearance  # δ swept or set
         path = sub / f"state_{_file_tag(study.kind, v)}.png"
-        made.append(plot_state(path, p, delta, title=f"{format_value(study.kind, p.value)} ({p.direction})"))
+        made.append(plot_state(path, p, delta, title=f"{format_value(study.kind, p.value)} ({p.direction})",
+                               center=(vcfg.stator.offset_x, vcfg.stator.offset_y)))
         fig_paths[(study.kind, v)] = path.relative_to(root).as_posix()
     return made
 

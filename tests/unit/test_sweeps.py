@@ -248,6 +248,18 @@ def test_diverging_value_is_reported_and_saved_without_nan(cfg, tmp_path: Path) 
     assert (tmp_path / "bifurcation.png").stat().st_size > 5_000
 
 
+def test_rub_flag_measures_from_an_offset_stator() -> None:
+    # Stator centre 0.25 mm below the axis: the 0.32 mm orbit at 5200 rpm stays inside δ = 0.45 mm about the
+    # axis, yet reaches about 0.57 mm from the stator centre, so it is in contact on part of each revolution.
+    # Judged by the radius about the axis this would be "no rub" with a contact share above zero.
+    off = load_config(overrides=["stator.offset_y=-0.25e-3"])
+    spec = SweepSpec("gap", (0.45e-3,), initial="fixed", **SHORT)
+    res, _ = run_value(off, spec, 0.45e-3, "fixed")
+    assert res.max_radius_m < 0.45e-3  # still the radius about the axis
+    assert 0.2 < res.contact_fraction < 0.5
+    assert res.classification["rub"] is True and res.classification["rub_kind"] == "local"
+
+
 def test_lyapunov_runs_only_where_its_vote_decides(cfg) -> None:
     def cls(period: int | None, zero_one: bool | None, geometry: bool | None) -> Classification:
         votes = {"zero_one": zero_one, "geometry": geometry, "lyapunov": None, "spectrum": None}
@@ -310,6 +322,8 @@ def test_figures_are_written(both_ways: SweepResult, cfg, tmp_path: Path) -> Non
     p = nearest(both_ways.points, 2210.0, "down")
     assert (p.value, p.direction) == (2200.0, "down")
     _assert_png(plot_state(tmp_path / "state.png", p, cfg.rub.clearance, title="2200 rpm"))
+    _assert_png(plot_state(tmp_path / "offset.png", p, cfg.rub.clearance, title="2200 rpm",
+                           center=(0.0, -0.25e-3)))
 
 
 # ----------------------------------------------------------------------------------------------------------
