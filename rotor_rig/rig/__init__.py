@@ -4,10 +4,10 @@
 the offline scenario writer alike, so a scenario bag holds what the rig would have recorded.
 """
 
-from .outputs import BearingState, GroundTruth, RigOutputs, RubContact, SpeedState, chunk_outputs
+from .outputs import BearingState, FaultState, GroundTruth, RigOutputs, RubContact, SpeedState, chunk_outputs
 from .runner import RigRunner, Splice
 from .stats import RigStats
 from .trajectory import SpeedTrajectory
 
-__all__ = ["BearingState", "GroundTruth", "RigOutputs", "RigRunner", "RigStats", "RubContact", "Splice",
-           "SpeedState", "SpeedTrajectory", "chunk_outputs"]
+__all__ = ["BearingState", "FaultState", "GroundTruth", "RigOutputs", "RigRunner", "RigStats", "RubContact",
+           "Splice", "SpeedState", "SpeedTrajectory", "chunk_outputs"]

@@ -1,9 +1,9 @@
 """What the rig puts out for one chunk, as library objects: `chunk_outputs` is the one place it is computed.
 
 Per chunk the simulator node publishes a probe block, the keyphasor instants, the speed state at the chunk's
-last sample, the ground truth (rub maxima over the chunk, bearings at its end) and the clock at the chunk's
-end; the scenario writer writes the same into a bag. `nodes/convert.py` maps these objects to and from
-messages.
+last sample, the ground truth (rub maxima over the chunk, bearings, the fault parameters in force and the
+stator's position at its end) and the clock at the chunk's end; the scenario writer writes the same into a
+bag. `nodes/convert.py` maps these objects to and from messages.
 """
 
 from __future__ import annotations
@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..config import RigConfig
+from ..forces.parameters import Unbalance
 from ..probes import ProbeBlock, ProbeSetup, keyphasor_times
 from ..solver.simulator import Chunk, Simulator
 from .trajectory import SpeedTrajectory
@@ -72,12 +73,48 @@ class BearingState:
 
 
 @dataclass(frozen=True)
+class FaultState:
+    """The fault parameters in force at a chunk's last sample (MODEL.md §16: what a fault schedule changes),
+    and where the stator is then.
+
+    Attributes
+    ----------
+    stator_xy_m : tuple of float
+        Stator centre (x, y) (m): its rest offset, or where a flexible stator has moved to.
+    stator_offset_m : tuple of float
+        The stator's rest offset in force, ``stator.offset_x``, ``stator.offset_y`` (m).
+    rub_clearance_m, rub_stiffness, rub_friction : float
+        ``rub.clearance`` (m), ``rub.stiffness`` (N/m^1.5, Hertz contact) and ``rub.friction`` (-) in force.
+    unbalances : tuple of rotor_rig.forces.parameters.Unbalance
+        Each disk's unbalance in force: node, moment m e (kg m), angle at shaft phase 0 (rad).
+    preloads_n : tuple of (float, float)
+        Static force (Fx, Fy) on each journal in force (N), in the order of ``bearing.nodes``.
+    crack_element : int
+        The cracked element (1-based; 0: no crack), fixed for the model.
+    crack_loss : float
+        ``crack.stiffness_loss`` in force (-); acts only with a crack.
+    """
+
+    stator_xy_m: tuple[float, float]
+    stator_offset_m: tuple[float, float]
+    rub_clearance_m: float
+    rub_stiffness: float
+    rub_friction: float
+    unbalances: tuple[Unbalance, ...]
+    preloads_n: tuple[tuple[float, float], ...]
+    crack_element: int
+    crack_loss: float
+
+
+@dataclass(frozen=True)
 class GroundTruth:
-    """What only the simulation knows, per chunk (/rig/ground_truth), stamped ``t_s`` (s)."""
+    """What only the simulation knows, per chunk (/rig/ground_truth), stamped ``t_s`` (s); ``faults``: the
+    fault parameters and the stator's position at the chunk's end (None where not known)."""
 
     t_s: float
     rub: RubContact | None
     bearings: tuple[BearingState, ...]
+    faults: FaultState | None = None
 
 
 @dataclass(frozen=True)
@@ -138,5 +175,18 @@ def chunk_outputs(sim: Simulator, chunk: Chunk, setup: ProbeSetup, cfg: RigConfi
         bearings.append(BearingState(int(node), float(ecc[-1, i]), float(x[-1]), float(y[-1])))
     contact = RubContact(int(cfg.rub.node), bool(np.any(rub.in_contact)), float(np.max(rub.normal_force_n)),
                          float(np.max(rub.penetration_m)), float(np.max(np.abs(rub.friction_torque_nm))))
-    truth = GroundTruth(t_last, contact, tuple(bearings))
+    truth = GroundTruth(t_last, contact, tuple(bearings), fault_state(sim, chunk, cfg))
     return RigOutputs(float(sim.t_s), setup.block(sim, chunk), keyphasor_times(chunk), speed, truth)
+
+
+def fault_state(sim: Simulator, chunk: Chunk, cfg: RigConfig) -> FaultState:
+    """The fault parameters in force at the last sample of ``chunk`` (not empty), and the stator's centre
+    there."""
+    p = sim.parameters_at_end(chunk)
+    sx, sy = sim.stator_xy(chunk)
+    return FaultState(stator_xy_m=(float(sx[-1]), float(sy[-1])),
+                      stator_offset_m=(float(p.stator_offset_m[0]), float(p.stator_offset_m[1])),
+                      rub_clearance_m=float(p.rub.clearance), rub_stiffness=float(p.rub.stiffness),
+                      rub_friction=float(p.rub.friction), unbalances=tuple(p.unbalances),
+                      preloads_n=tuple((float(fx), float(fy)) for fx, fy in p.preloads_n),
+                      crack_element=int(cfg.crack.element), crack_loss=float(p.crack_loss))

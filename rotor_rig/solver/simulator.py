@@ -713,6 +713,11 @@ class Simulator:
             x[span], y[span] = params.stator_offset_m
         return x, y
 
+    def parameters_at_end(self, chunk: Chunk) -> ForceParameters:
+        """The force parameters in force at the chunk's last sample (`parameters` is the integrator's, which
+        may already hold a change that acts only from a later sample)."""
+        return self._parameter_spans(chunk)[-1][1]
+
     def contact(self, chunk: Chunk) -> RubState:
         """Ground-truth rub state at the rub node for each sample (MODEL.md §8, §16.1), under the parameters
         in force at that sample."""
