@@ -16,6 +16,10 @@ from rosgraph_msgs.msg import Clock
 from rotor_rig_msgs.msg import (
     BearingState,
     ConditionEvent,
+    FaultCommand,
+    FaultEntry,
+    FaultSchedule,
+    FaultStatus,
     GroundTruth,
     ProbeBlock,
     RevolutionFeatures,
@@ -32,6 +36,10 @@ from nodes import topics
 from rotor_rig import probes as lib_probes
 from rotor_rig import rig
 from rotor_rig.diagnostics import Event, Features
+from rotor_rig.faults import FaultEntry as LibFaultEntry
+from rotor_rig.faults import FaultSchedule as LibFaultSchedule
+from rotor_rig.forces.parameters import Unbalance
+from rotor_rig.rig.live_faults import FaultAnswer, FaultRequest
 from rotor_rig.speed import RPM
 from rotor_rig.speed_command import CommandResult
 from rotor_rig.speed_command import SpeedCommand as LibSpeedCommand
@@ -132,7 +140,8 @@ def speed_state_from_msg(msg: SpeedState) -> rig.SpeedState:
 
 
 def ground_truth_to_msg(truth: rig.GroundTruth) -> GroundTruth:
-    """Ground truth as /rig/ground_truth (rub maxima over the chunk, bearings at its end)."""
+    """Ground truth as /rig/ground_truth (rub maxima over the chunk; bearings, fault parameters and stator at
+    its end; the fault fields stay 0 / empty where ``truth.faults`` is None)."""
     msg = GroundTruth()
     msg.header.stamp = time_msg(s_to_ns(truth.t_s))
     msg.header.frame_id = FRAME
@@ -143,11 +152,24 @@ def ground_truth_to_msg(truth: rig.GroundTruth) -> GroundTruth:
                               friction_torque_nm=float(r.friction_torque_nm))]
     msg.bearings = [BearingState(node=int(b.node), eccentricity_ratio=float(b.eccentricity_ratio),
                                  x_m=float(b.x_m), y_m=float(b.y_m)) for b in truth.bearings]
+    f = truth.faults
+    if f is not None:
+        msg.stator_x_m, msg.stator_y_m = (float(v) for v in f.stator_xy_m)
+        msg.stator_offset_x_m, msg.stator_offset_y_m = (float(v) for v in f.stator_offset_m)
+        msg.rub_clearance_m, msg.rub_stiffness = float(f.rub_clearance_m), float(f.rub_stiffness)
+        msg.rub_friction = float(f.rub_friction)
+        msg.unbalance_nodes = array.array("i", [u.node for u in f.unbalances])
+        msg.unbalance_moment_kg_m = array.array("d", [u.moment for u in f.unbalances])
+        msg.unbalance_phase_rad = array.array("d", [u.phase_rad for u in f.unbalances])
+        msg.preload_x_n = array.array("d", [fx for fx, _ in f.preloads_n])
+        msg.preload_y_n = array.array("d", [fy for _, fy in f.preloads_n])
+        msg.crack_element, msg.crack_stiffness_loss = int(f.crack_element), float(f.crack_loss)
     return msg
 
 
 def ground_truth_from_msg(msg: GroundTruth) -> rig.GroundTruth:
-    """A /rig/ground_truth message as the library's (the first rub node; None without one)."""
+    """A /rig/ground_truth message as the library's (the first rub node, None without one; the fault state
+    None where the message has none: no unbalance entries, while every machine has two disks)."""
     rub = None
     if len(msg.rub):
         r = msg.rub[0]
@@ -155,7 +177,18 @@ def ground_truth_from_msg(msg: GroundTruth) -> rig.GroundTruth:
                              float(r.friction_torque_nm))
     bearings = tuple(rig.BearingState(int(b.node), float(b.eccentricity_ratio), float(b.x_m), float(b.y_m))
                      for b in msg.bearings)
-    return rig.GroundTruth(stamp_s(msg.header.stamp), rub, bearings)
+    if not len(msg.unbalance_nodes):
+        return rig.GroundTruth(stamp_s(msg.header.stamp), rub, bearings)
+    unbalances = tuple(Unbalance(int(n), float(m), float(p)) for n, m, p in zip(
+        msg.unbalance_nodes, msg.unbalance_moment_kg_m, msg.unbalance_phase_rad, strict=True))
+    faults = rig.FaultState(
+        stator_xy_m=(float(msg.stator_x_m), float(msg.stator_y_m)),
+        stator_offset_m=(float(msg.stator_offset_x_m), float(msg.stator_offset_y_m)),
+        rub_clearance_m=float(msg.rub_clearance_m), rub_stiffness=float(msg.rub_stiffness),
+        rub_friction=float(msg.rub_friction), unbalances=unbalances,
+        preloads_n=tuple((float(x), float(y)) for x, y in zip(msg.preload_x_n, msg.preload_y_n, strict=True)),
+        crack_element=int(msg.crack_element), crack_loss=float(msg.crack_stiffness_loss))
+    return rig.GroundTruth(stamp_s(msg.header.stamp), rub, bearings, faults)
 
 
 def rig_outputs_to_msgs(out: rig.RigOutputs) -> list[tuple[topics.Topic, object]]:
@@ -228,6 +261,55 @@ def speed_trajectory_from_msg(msg: SpeedTrajectory) -> rig.SpeedTrajectory:
                                mode_end_s=float(msg.mode_end_s),
                                command_id=int(msg.command_id), command=msg.command,
                                t_issued_s=stamp_s(msg.header.stamp))
+
+
+def fault_entry_to_msg(entry: LibFaultEntry) -> FaultEntry:
+    return FaultEntry(t_s=float(entry.t_s), key=entry.key, value=float(entry.value),
+                      ramp_s=float(entry.ramp_s))
+
+
+def fault_entry_from_msg(msg: FaultEntry) -> LibFaultEntry:
+    return LibFaultEntry(float(msg.t_s), msg.key, float(msg.value), float(msg.ramp_s))
+
+
+def fault_command_to_msg(request: FaultRequest) -> FaultCommand:
+    """A live fault request as /rig/fault_command."""
+    return FaultCommand(key=request.key, value=float(request.value), ramp_s=float(request.ramp_s),
+                        at_s=float(request.at_s), id=int(request.id))
+
+
+def fault_command_from_msg(msg: FaultCommand) -> FaultRequest:
+    """A /rig/fault_command message as the library's request (checked by `request_fault`, not here)."""
+    return FaultRequest(key=msg.key, value=float(msg.value), ramp_s=float(msg.ramp_s), at_s=float(msg.at_s),
+                        id=int(msg.id))
+
+
+def fault_status_to_msg(answer: FaultAnswer, t_s: float) -> FaultStatus:
+    """The answer to a fault command as /rig/fault_status, stamped ``t_s`` (the published time)."""
+    msg = FaultStatus(command_id=int(answer.command_id), accepted=bool(answer.accepted), reason=answer.reason,
+                      entry=fault_entry_to_msg(answer.entry), requested_s=float(answer.requested_s),
+                      late_s=float(answer.late_s))
+    msg.header.stamp = time_msg(s_to_ns(t_s))
+    return msg
+
+
+def fault_status_from_msg(msg: FaultStatus) -> FaultAnswer:
+    return FaultAnswer(int(msg.command_id), bool(msg.accepted), msg.reason, fault_entry_from_msg(msg.entry),
+                       float(msg.requested_s), float(msg.late_s))
+
+
+def fault_schedule_to_msg(schedule: LibFaultSchedule, t_s: float, sequence: int, resets: int = 0
+                          ) -> FaultSchedule:
+    """The schedule in force as /rig/fault_schedule, issued at ``t_s`` (simulation time)."""
+    msg = FaultSchedule(sequence=int(sequence), resets=int(resets),
+                        entries=[fault_entry_to_msg(e) for e in schedule.entries])
+    msg.header.stamp = time_msg(s_to_ns(t_s))
+    return msg
+
+
+def fault_schedule_from_msg(msg: FaultSchedule) -> LibFaultSchedule:
+    """A /rig/fault_schedule message as the library's schedule (entries as sent, in their order)."""
+    return LibFaultSchedule.of(fault_entry_from_msg(e) for e in msg.entries)
 
 
 def _nan_if_none(v: float | None) -> float:

@@ -9,6 +9,9 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rosgraph_msgs.msg import Clock
 from rotor_rig_msgs.msg import (
     ConditionEvent,
+    FaultCommand,
+    FaultSchedule,
+    FaultStatus,
     GroundTruth,
     ProbeBlock,
     RevolutionFeatures,
@@ -57,6 +60,11 @@ SPEED_TRAJECTORY = Topic("/rig/speed_trajectory", SpeedTrajectory, "rotor_rig_ms
                          _qos(1, True))
 GROUND_TRUTH = Topic("/rig/ground_truth", GroundTruth, "rotor_rig_msgs/msg/GroundTruth", _qos(DEEP))
 STATS = Topic("/rig/stats", SimStats, "rotor_rig_msgs/msg/SimStats", _qos(10))
+FAULT_COMMAND = Topic("/rig/fault_command", FaultCommand, "rotor_rig_msgs/msg/FaultCommand", _qos(10))
+FAULT_STATUS = Topic("/rig/fault_status", FaultStatus, "rotor_rig_msgs/msg/FaultStatus", _qos(1, True))
+# Latched, and each message the whole schedule: the last one, which a late reader gets, is all it needs.
+FAULT_SCHEDULE = Topic("/rig/fault_schedule", FaultSchedule, "rotor_rig_msgs/msg/FaultSchedule",
+                       _qos(1, True))
 
 DIAGNOSTICS = Topic("/diagnostics", DiagnosticArray, "diagnostic_msgs/msg/DiagnosticArray", _qos(10))
 FEATURES = Topic("/rig/diagnostics/features", RevolutionFeatures, "rotor_rig_msgs/msg/RevolutionFeatures",
@@ -65,4 +73,4 @@ EVENTS = Topic("/rig/diagnostics/events", ConditionEvent, "rotor_rig_msgs/msg/Co
 
 #: What the recorder stores by default: every rig topic, commands and the diagnostics' outputs included.
 RECORDED = (CLOCK, PROBES, KEYPHASOR, SPEED, SPEED_COMMAND, SPEED_TRAJECTORY, SPEED_STATUS, GROUND_TRUTH,
-            STATS, DIAGNOSTICS, FEATURES, EVENTS)
+            STATS, FAULT_COMMAND, FAULT_STATUS, FAULT_SCHEDULE, DIAGNOSTICS, FEATURES, EVENTS)

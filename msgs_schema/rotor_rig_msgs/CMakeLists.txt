@@ -9,6 +9,10 @@ find_package(std_msgs REQUIRED)
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/BearingState.msg"
   "msg/ConditionEvent.msg"
+  "msg/FaultCommand.msg"
+  "msg/FaultEntry.msg"
+  "msg/FaultSchedule.msg"
+  "msg/FaultStatus.msg"
   "msg/GroundTruth.msg"
   "msg/ProbeBlock.msg"
   "msg/RevolutionFeatures.msg"

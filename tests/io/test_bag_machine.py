@@ -41,13 +41,13 @@ def _write(bag: Path, n: int = 200, machine: dict[str, str] | None = None, pad: 
             w.write(c, 1_000_000 + i * 10_000_000, serialize_message(String(data=f"{i}" + "x" * pad)))
 
 
-def test_every_rig_type_but_the_command_is_logged_at_its_stamp() -> None:
+def test_every_rig_type_but_the_commands_is_logged_at_its_stamp() -> None:
     from nodes import convert, topics
 
     for t in topics.RECORDED:
         msg = t.msgtype()
         stamped = has_head_stamp(message_definition(t.type_name).text)
-        assert stamped == (t is not topics.SPEED_COMMAND), t.name
+        assert stamped == (t not in (topics.SPEED_COMMAND, topics.FAULT_COMMAND)), t.name
         if not stamped:
             continue  # logged at its receive time
         field = msg.clock if t is topics.CLOCK else msg.header.stamp

@@ -11,7 +11,10 @@ from rclpy.serialization import deserialize_message, serialize_message
 
 from nodes import convert, topics
 from rotor_rig import rig
+from rotor_rig.faults import FaultEntry, FaultSchedule
+from rotor_rig.forces.parameters import Unbalance
 from rotor_rig.probes import ProbeBlock
+from rotor_rig.rig.live_faults import FaultAnswer, FaultRequest
 from rotor_rig.speed import RPM
 
 pytestmark = pytest.mark.ros
@@ -39,6 +42,27 @@ def test_ground_truth_round_trip() -> None:
     assert convert.ground_truth_from_msg(_through_cdr(convert.ground_truth_to_msg(g))) == g
     no_rub = rig.GroundTruth(0.5, None, ())
     assert convert.ground_truth_from_msg(convert.ground_truth_to_msg(no_rub)) == no_rub
+    faults = rig.FaultState((4.1e-4, -2e-6), (4e-4, 0.0), 3e-4, 2e9, 0.12,
+                            (Unbalance(5, 1.5e-4, 0.25), Unbalance(9, 2.5e-4, -1.0)),
+                            ((100.0, 0.0), (-3.5, 60.25)), 5, 0.3)
+    with_faults = rig.GroundTruth(0.5, g.rub, g.bearings, faults)
+    msg = _through_cdr(convert.ground_truth_to_msg(with_faults))
+    assert (msg.stator_x_m, msg.stator_offset_x_m, msg.crack_element) == (4.1e-4, 4e-4, 5)
+    assert convert.ground_truth_from_msg(msg) == with_faults
+
+
+def test_fault_messages_round_trip() -> None:
+    request = FaultRequest("disk2.eccentricity", 1e-3, ramp_s=0.5, at_s=6.0, id=9)
+    assert convert.fault_command_from_msg(_through_cdr(convert.fault_command_to_msg(request))) == request
+    answer = FaultAnswer(9, True, "", FaultEntry(6.25, "disk2.eccentricity", 1e-3, 0.5), 6.0, 0.25)
+    msg = _through_cdr(convert.fault_status_to_msg(answer, 5.5))
+    assert convert.stamp_s(msg.header.stamp) == 5.5 and convert.fault_status_from_msg(msg) == answer
+    schedule = FaultSchedule.of([FaultEntry(1.0, "rub.clearance", 3e-4, 2.0),
+                                 FaultEntry(1.0, "disk1.phase_deg", 90.0),
+                                 FaultEntry(0.5, "crack.stiffness_loss", 0.2)])
+    msg = _through_cdr(convert.fault_schedule_to_msg(schedule, 1.5, 3, resets=1))
+    assert (msg.sequence, msg.resets, convert.stamp_s(msg.header.stamp)) == (3, 1, 1.5)
+    assert convert.fault_schedule_from_msg(msg) == schedule  # equal times keep their order
 
 
 def test_speed_trajectory_round_trip() -> None:

@@ -155,8 +155,8 @@ def test_rig_follows_commands_records_and_matches_the_offline_simulation(ros_env
     assert codes == [0, 0, 0], logs
 
     bag = _read_bag(bag_dir)
-    # Everything the running nodes publish (no diagnostics node here).
-    published = {t.name for t in topics.RECORDED if "diagnostics" not in t.name}
+    # Everything the running nodes publish (no diagnostics node here, no fault command sent).
+    published = {t.name for t in topics.RECORDED if "diagnostics" not in t.name} - {topics.FAULT_COMMAND.name}
     assert published <= set(bag), sorted(bag)
     recorded = [deserialize_message(d, ProbeBlock) for _, d in bag[topics.PROBES.name]]
     assert len(recorded) == len(blocks) >= 150
