@@ -14,11 +14,13 @@ from typing import Any
 import numpy as np
 
 from rotor_rig.diagnostics import Event
+from rotor_rig.faults import FaultEntry, FaultSchedule
 from rotor_rig.probes import ProbeBlock
 from rotor_rig.rig.stats import RigStats
 
-__all__ = ["EventMessage", "SpeedReading", "TruthReading", "event_message", "keyphasor_s", "probe_block",
-           "speed_reading", "stamp_ns", "stats", "truth_reading"]
+__all__ = ["EventMessage", "ScheduleReading", "SpeedReading", "TruthReading", "event_message",
+           "fault_schedule", "keyphasor_s", "probe_block", "speed_reading", "stamp_ns", "stats",
+           "truth_reading"]
 
 
 @dataclass(frozen=True)
@@ -50,6 +52,18 @@ class EventMessage:
 
     event: Event
     active: bool
+
+
+@dataclass(frozen=True)
+class ScheduleReading:
+    """One /rig/fault_schedule message: when it was issued (s, simulation time), its ``sequence`` within the
+    run, the run (``resets``: the simulator's /rig/reset count) and the schedule in force, entries at their
+    applied times."""
+
+    t_s: float
+    sequence: int
+    resets: int
+    schedule: FaultSchedule
 
 
 def stamp_ns(time: dict[str, Any]) -> int:
@@ -97,6 +111,14 @@ def stats(msg: dict[str, Any]) -> RigStats:
                     float(msg["target_real_time_factor"]), int(msg["chunks"]), int(msg["late_chunks"]),
                     int(msg["solver_steps"]), int(msg["late_trajectories"]), bool(msg["paused"]),
                     msg["error"], int(msg["resets"]))
+
+
+def fault_schedule(msg: dict[str, Any]) -> ScheduleReading:
+    """A /rig/fault_schedule message (entries in the order sent, which is time order)."""
+    entries = [FaultEntry(float(e["t_s"]), e["key"], float(e["value"]), float(e["ramp_s"]))
+               for e in msg["entries"]]
+    return ScheduleReading(_stamp_s(msg["header"]["stamp"]), int(msg["sequence"]), int(msg["resets"]),
+                           FaultSchedule.of(entries))
 
 
 def event_message(msg: dict[str, Any]) -> EventMessage:

@@ -22,6 +22,7 @@ from rotor_rig.bag.reader import BagStream, BagTopic, bag_time_range, resolve_ba
 from rotor_rig.bag.types import message_definition
 from rotor_rig.diagnostics import Event
 from rotor_rig.errors import BagError, RotorRigError
+from rotor_rig.faults import FaultSchedule
 from rotor_rig.probes import ProbeBlock
 from rotor_rig.rig.stats import RigStats
 
@@ -40,6 +41,7 @@ _TO_LIBRARY: dict[str, Callable[[dict[str, Any]], Any]] = {
     topics.GROUND_TRUTH: decode.truth_reading,
     topics.STATS: decode.stats,
     topics.EVENTS: decode.event_message,
+    topics.FAULT_SCHEDULE: decode.fault_schedule,
 }
 
 
@@ -70,6 +72,8 @@ class RigRecording:
         Every ConditionEvent message in recorded order, with its ``active`` flag.
     last_stats : rotor_rig.rig.RigStats or None
         The last /rig/stats report (in log-time order), None when there is none.
+    fault_schedules : list of rotor_rig.recording.decode.ScheduleReading
+        Every /rig/fault_schedule message, in log-time order (`fault_schedule`: the one in force at the end).
     topic_counts : dict of str to int
         Messages per topic in the bag, in the order the topics first appear.
     """
@@ -86,7 +90,16 @@ class RigRecording:
     events: list[Event] = field(default_factory=list)
     event_messages: list[tuple[Event, bool]] = field(default_factory=list)
     last_stats: RigStats | None = None
+    fault_schedules: list[decode.ScheduleReading] = field(default_factory=list)
     topic_counts: dict[str, int] = field(default_factory=dict)
+
+    @property
+    def fault_schedule(self) -> FaultSchedule:
+        """The fault schedule in force at the end of the recording's last run (its latest /rig/fault_schedule:
+        start schedule plus live entries at their applied times); empty when the bag has none."""
+        if not self.fault_schedules:
+            return FaultSchedule.empty()
+        return max(self.fault_schedules, key=lambda r: (r.resets, r.sequence)).schedule
 
     @property
     def duration_s(self) -> float:
@@ -162,6 +175,8 @@ def read_recording(path: str | os.PathLike[str]) -> RigRecording:
             truth.append((value.t_s, value.in_contact, value.normal_force_n, value.penetration_m))
         elif topic == topics.STATS:
             rec.last_stats = value
+        elif topic == topics.FAULT_SCHEDULE:
+            rec.fault_schedules.append(value)
         else:
             rec.event_messages.append((value.event, value.active))
     if stream.error:
@@ -193,9 +208,8 @@ def stream_recording(path: str | os.PathLike[str],
     memory).
 
     The objects: a `ProbeBlock` (/rig/probes), a keyphasor instant in s (/rig/keyphasor), a `SpeedReading`
-    (/rig/speed), a `TruthReading` (/rig/ground_truth), a `rotor_rig.rig.RigStats` (/rig/stats) and an
-    `EventMessage`
-    (/rig/diagnostics/events).
+    (/rig/speed), a `TruthReading` (/rig/ground_truth), a `rotor_rig.rig.RigStats` (/rig/stats), an
+    `EventMessage` (/rig/diagnostics/events) and a `ScheduleReading` (/rig/fault_schedule).
 
     Raises
     ------

@@ -4,7 +4,7 @@ in step)."""
 
 from __future__ import annotations
 
-__all__ = ["EVENTS", "GROUND_TRUTH", "KEYPHASOR", "PROBES", "SPEED", "STATS", "TYPES"]
+__all__ = ["EVENTS", "FAULT_SCHEDULE", "GROUND_TRUTH", "KEYPHASOR", "PROBES", "SPEED", "STATS", "TYPES"]
 
 PROBES = "/rig/probes"
 KEYPHASOR = "/rig/keyphasor"
@@ -12,6 +12,7 @@ SPEED = "/rig/speed"
 GROUND_TRUTH = "/rig/ground_truth"
 STATS = "/rig/stats"
 EVENTS = "/rig/diagnostics/events"
+FAULT_SCHEDULE = "/rig/fault_schedule"
 
 #: Topic name -> the message type the rig publishes on it; a bag's other types on these names are foreign.
 TYPES: dict[str, str] = {
@@ -21,4 +22,5 @@ TYPES: dict[str, str] = {
     GROUND_TRUTH: "rotor_rig_msgs/msg/GroundTruth",
     STATS: "rotor_rig_msgs/msg/SimStats",
     EVENTS: "rotor_rig_msgs/msg/ConditionEvent",
+    FAULT_SCHEDULE: "rotor_rig_msgs/msg/FaultSchedule",
 }

@@ -15,6 +15,8 @@ pytest.importorskip("rclpy")
 from rclpy.serialization import serialize_message  # noqa: E402
 from rotor_rig_msgs.msg import (  # noqa: E402
     ConditionEvent,
+    FaultEntry,
+    FaultSchedule,
     GroundTruth,
     ProbeBlock,
     RubContact,
@@ -25,6 +27,8 @@ from sensor_msgs.msg import TimeReference  # noqa: E402
 
 from nodes import topics as ros_topics  # noqa: E402
 from rotor_rig.bag import BagWriter  # noqa: E402
+from rotor_rig.faults import FaultEntry as LibFaultEntry  # noqa: E402
+from rotor_rig.faults import FaultSchedule as LibFaultSchedule  # noqa: E402
 from rotor_rig.recording import (  # noqa: E402
     EventMessage,
     SpeedReading,
@@ -48,8 +52,8 @@ def _stamp(msg, t_ns: int) -> None:
 
 @pytest.fixture(scope="module")
 def bag(tmp_path_factory) -> Path:
-    """Three 0.01-s chunks of two channels (the last out of order), keyphasors, speeds, truth, stats and an
-    event's onset and clear."""
+    """Three 0.01-s chunks of two channels (the last out of order), keyphasors, speeds, truth, stats, an
+    event's onset and clear, and fault schedules of two runs (the later run's first, in log time)."""
     path = tmp_path_factory.mktemp("rec") / "bag"
     rng = np.random.default_rng(3)
     with BagWriter(path) as w:
@@ -84,6 +88,13 @@ def bag(tmp_path_factory) -> Path:
                                value=1.25, detail="rub score 1.25", active=active)
             _stamp(e, t_ns)
             w.write(topics.EVENTS, t_ns, serialize_message(e))
+        first = [FaultEntry(t_s=0.02, key="disk2.eccentricity", value=1e-3)]
+        live = FaultEntry(t_s=0.0251953125, key="rub.clearance", value=3e-4, ramp_s=0.5)
+        for resets, sequence, t_ns, entries in ((0, 1, 5_000_000, first), (0, 2, 15_000_000, [*first, live]),
+                                                (1, 1, 0, [])):
+            m = FaultSchedule(sequence=sequence, resets=resets, entries=entries)
+            _stamp(m, t_ns)
+            w.write(topics.FAULT_SCHEDULE, t_ns, serialize_message(m))
     return path
 
 
@@ -102,6 +113,21 @@ def test_read_recording_gives_library_objects(bag: Path) -> None:
     assert [a for _, a in rec.event_messages] == [True, False]
     (e,) = rec.events
     assert (e.clear_s, e.order, e.value, e.revolution) == (0.02, None, 1.25, 3)
+    assert [(r.resets, r.sequence, r.t_s) for r in rec.fault_schedules] == [(1, 1, 0.0), (0, 1, 0.005),
+                                                                            (0, 2, 0.015)]
+    assert rec.fault_schedule == LibFaultSchedule.empty()  # the last run's: it has none
+    assert rec.fault_schedules[2].schedule == LibFaultSchedule.of([
+        LibFaultEntry(0.02, "disk2.eccentricity", 1e-3),
+        LibFaultEntry(0.0251953125, "rub.clearance", 3e-4, 0.5)])
+
+
+def test_a_recording_without_fault_schedules_has_an_empty_one(tmp_path: Path) -> None:
+    path = tmp_path / "bag"
+    with BagWriter(path) as w:
+        c = w.add_topic(topics.SPEED, topics.TYPES[topics.SPEED])
+        w.write(c, 0, serialize_message(SpeedState(speed_rpm=1000.0)))
+    rec = read_recording(path)
+    assert rec.fault_schedules == [] and not rec.fault_schedule
 
 
 def test_run_summary_from_the_same_pass(bag: Path) -> None:
