@@ -146,9 +146,11 @@ class FaultSchedule:
         if from_s is None:
             t0 = sim.t_s
             due = [(t, p) for t, p in self.changes(cfg) if t > t0]
+            sim.clear_parameter_changes(min([earliest, *(t for t, _ in due)]) if due else earliest)
         else:
             due = [(t, p) for t, p in self.changes(cfg) if t >= from_s]
-        sim.clear_parameter_changes(min([earliest, *(t for t, _ in due)]) if due else earliest)
+            # Only from from_s: the changes pending before it (an earlier live entry not reached yet) stay.
+            sim.clear_parameter_changes(from_s)
         for t, params in due:
             sim.set_parameters(params, at_s=max(t, earliest))
         return len(due)
