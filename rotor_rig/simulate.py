@@ -2,7 +2,9 @@
 
 This is the batch counterpart of the live rig: it builds the model from a ``RigConfig``, integrates
 ``transient_revs`` revolutions that are thrown away (MODEL.md §12.1: let the lightly damped modes decay), then
-records ``duration_s`` and condenses it into a JSON-ready summary (MODEL.md §12.2–§12.5).
+records ``duration_s`` and condenses it into a JSON-ready summary (MODEL.md §12.2–§12.5). A fault schedule
+(`rotor_rig.faults.FaultSchedule`, ``--faults``) acts in simulation time from the run's start, the transient
+included, and is recorded with the run.
 
 Errors speak in this module's argument names (``speed_rpm``, ``duration_s``, ``transient_revs``, ``fs_hz``),
 so that a caller such as the CLI can map them to its own flag names.
@@ -16,7 +18,7 @@ import json
 import math
 import os
 import uuid
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -26,6 +28,7 @@ from . import __version__
 from .arrays import readonly
 from .config import PROBE_RATE_RANGE_HZ, RigConfig, config_from_dict, config_to_dict, validate_speed_rpm
 from .errors import ConfigError
+from .faults import FaultSchedule, parse_faults
 from .fe.assembly import X, Y
 from .model import build_model
 from .reduced_model import ReducedModel, reduce_model
@@ -72,6 +75,8 @@ class SimulationResult:
         The configuration the run used.
     summary : dict
         JSON-ready condensed result; see :func:`summarize` for the keys.
+    faults : FaultSchedule
+        The fault schedule of the run (times from the run's start, the transient included); empty: none.
     """
 
     t_s: np.ndarray
@@ -93,6 +98,7 @@ class SimulationResult:
     rub_friction_torque_nm: np.ndarray
     config: RigConfig
     summary: dict[str, Any]
+    faults: FaultSchedule = field(default_factory=FaultSchedule.empty)
 
     @property
     def speed_rpm(self) -> float:
@@ -101,7 +107,7 @@ class SimulationResult:
 
 
 ARRAY_FIELDS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(SimulationResult)
-                                      if f.name not in ("config", "summary"))
+                                      if f.name not in ("config", "summary", "faults"))
 
 
 # A run needs at least (revolutions x solver.steps_per_rev_min) solver steps (the step never exceeds
@@ -220,7 +226,7 @@ def check_output_memory(n_coordinates: int, duration_s: float, transient_s: floa
 
 def run_constant_speed(cfg: RigConfig, speed_rpm: float, duration_s: float, transient_revs: float = 0,
                        fs_hz: float | None = None, *, reduced: ReducedModel | None = None,
-                       rtol: float | None = None) -> SimulationResult:
+                       rtol: float | None = None, faults: FaultSchedule | None = None) -> SimulationResult:
     """Integrate the rotor at constant speed from its static equilibrium and record the steady part.
 
     Parameters
@@ -240,6 +246,9 @@ def run_constant_speed(cfg: RigConfig, speed_rpm: float, duration_s: float, tran
         A model already reduced from ``cfg`` (saves the build when running many speeds).
     rtol : float, optional
         Integrator relative tolerance; default ``solver.rtol``.
+    faults : FaultSchedule, optional
+        Faults that step or ramp during the run, at simulation times from its start (the transient
+        included: the recording starts at ``transient_revs`` revolutions).
 
     Returns
     -------
@@ -250,16 +259,21 @@ def run_constant_speed(cfg: RigConfig, speed_rpm: float, duration_s: float, tran
     ------
     ConfigError
         For a speed, duration, transient or sample rate out of range (keys named after the arguments), a
-        run of more than :data:`MAX_SOLVER_STEPS` solver steps, or sample buffers larger than the memory
-        available (:func:`check_output_memory`): refused before any integration.
+        run of more than :data:`MAX_SOLVER_STEPS` solver steps, sample buffers larger than the memory
+        available (:func:`check_output_memory`), or a fault entry that cannot apply (its key named, with its
+        range): refused before any integration.
     DivergenceError
         If the integration diverges, or its step size collapses (a model too stiff to integrate).
     """
     speed = _check_run_args(cfg, speed_rpm, duration_s, transient_revs, fs_hz)
+    faults = FaultSchedule.empty() if faults is None else faults
+    faults.check(cfg)
     red = reduced if reduced is not None else reduce_model(build_model(cfg))
     transient_s = transient_revs * 60.0 / speed if transient_revs > 0 else 0.0
     check_output_memory(red.n, duration_s, transient_s, cfg.solver.probe_rate_hz if fs_hz is None else fs_hz)
-    sim = Simulator(red, SpeedProfile.constant(speed), fs_hz=fs_hz, rtol=rtol)
+    sim = Simulator(red, SpeedProfile.constant(speed), fs_hz=fs_hz, rtol=rtol,
+                    params=faults.parameters_at(cfg, 0.0))
+    faults.apply(sim, cfg)
     if transient_revs > 0:
         _advance(sim, transient_s, keep=False)
     chunk = _advance(sim, duration_s, keep=True)
@@ -298,8 +312,10 @@ def run_constant_speed(cfg: RigConfig, speed_rpm: float, duration_s: float, tran
         "wall_s": float(st.wall_s),
         # The kernel's own clock (transient included); None rather than NaN so the summary stays valid JSON.
         "rtf": float(st.simulated_s / st.wall_s) if st.wall_s > 0 else None,
+        "faults": [{"t_s": e.t_s, "key": e.key, "value": e.value, "ramp_s": e.ramp_s}
+                   for e in faults.entries],
     })
-    return SimulationResult(**arrays, config=cfg, summary=summary)
+    return SimulationResult(**arrays, config=cfg, summary=summary, faults=faults)
 
 
 def _advance(sim: Simulator, duration_s: float, *, keep: bool) -> Chunk:
@@ -345,7 +361,8 @@ def summarize(arrays: dict[str, np.ndarray], cfg: RigConfig, *, speed_rpm: float
         ``spectral_lines`` (Disk-2 x: list of ``{"order", "amplitude_m"}``, strongest first; empty if less
         than one revolution was recorded) and ``poincare_points``. :func:`run_constant_speed` adds
         ``steps``, ``rejected_steps`` (transient included), ``wall_s`` and ``rtf`` (simulated seconds per
-        wall-clock second of the integrator).
+        wall-clock second of the integrator) and ``faults`` (the fault schedule: a list of ``{"t_s", "key",
+        "value", "ramp_s"}``, times from the run's start, the transient included).
     """
     x2, y2 = arrays["disk2_x_m"], arrays["disk2_y_m"]
     n = len(x2)
@@ -389,14 +406,16 @@ def save_npz(result: SimulationResult, path: str | Path) -> Path:
     Notes
     -----
     Besides the :data:`ARRAY_FIELDS`, the archive holds 0-d string arrays ``summary_json``, ``config_json``
-    (:func:`~rotor_rig.config.config_to_dict`), ``rotor_rig_version`` and ``created_utc`` (ISO 8601); it
-    loads with ``numpy.load(path)`` (no pickle) or :func:`load_npz`.
+    (:func:`~rotor_rig.config.config_to_dict`), ``faults`` (the fault schedule in the text form of
+    ``--faults``, which `rotor_rig.faults.parse_faults` reads back; "" for none), ``rotor_rig_version`` and
+    ``created_utc`` (ISO 8601); it loads with ``numpy.load(path)`` (no pickle) or :func:`load_npz`.
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     payload: dict[str, np.ndarray] = {k: np.asarray(getattr(result, k)) for k in ARRAY_FIELDS}
     payload["summary_json"] = np.array(json.dumps(result.summary))
     payload["config_json"] = np.array(json.dumps(config_to_dict(result.config)))
+    payload["faults"] = np.array(result.faults.text())
     payload["rotor_rig_version"] = np.array(__version__)
     payload["created_utc"] = np.array(_dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"))
     # A unique name beside the target (same file system, so the rename is atomic); opened with "xb" rather
@@ -426,4 +445,7 @@ def load_npz(path: str | Path) -> SimulationResult:
         arrays = {k: readonly(data[k]) for k in ARRAY_FIELDS}
         summary = json.loads(str(data["summary_json"]))
         cfg = config_from_dict(json.loads(str(data["config_json"])))
-    return SimulationResult(**arrays, config=cfg, summary=summary)
+        # Files from before fault schedules have none.
+        text = str(data["faults"]) if "faults" in data.files else ""
+    faults = parse_faults(text, "faults") if text else FaultSchedule.empty()
+    return SimulationResult(**arrays, config=cfg, summary=summary, faults=faults)

@@ -14,9 +14,13 @@ import math
 import sys
 from collections.abc import Callable
 from pathlib import Path
-from typing import NoReturn
+from typing import TYPE_CHECKING, NoReturn
 
 from ..errors import ConfigError, DivergenceError, RotorRigError
+
+if TYPE_CHECKING:
+    from ..config import RigConfig
+    from ..faults import FaultSchedule
 
 PROG = "rotor-rig"
 EXIT_OK, EXIT_ERROR, EXIT_USAGE, EXIT_DIVERGED, EXIT_INTERRUPTED = 0, 1, 2, 3, 130
@@ -61,6 +65,25 @@ def check_domain(domain: int | None, valid: str = "a ROS domain id in [0, 232] (
     """``--domain-id``: unset (the environment's ``ROS_DOMAIN_ID``) or a ROS 2 domain id."""
     if domain is not None and not 0 <= domain <= 232:
         raise ConfigError("--domain-id", domain, valid)
+
+
+def add_faults_option(p: argparse.ArgumentParser) -> None:
+    """``--faults T:KEY=VALUE[/RAMP_S],...`` or a file of such entries (repeatable: the entries add up)."""
+    p.add_argument("--faults", action="append", default=[], metavar="T:KEY=VALUE[/RAMP_S],...|FILE",
+                   help="fault schedule: at simulation time T (s) the run-time key KEY steps to VALUE, or "
+                        "ramps to it over RAMP_S s, e.g. '6:disk2.eccentricity=1.0e-3,10:rub.clearance="
+                        "0.30e-3/5'; or a file of such entries, one or more per line, # comments "
+                        "(repeatable)")
+
+
+def fault_schedule(texts: list[str], cfg: RigConfig) -> FaultSchedule:
+    """The ``--faults`` schedule, checked against ``cfg`` (a bad entry: a ConfigError naming ``--faults``
+    or the entry's key, and what is valid)."""
+    from ..faults import FaultSchedule, parse_faults
+
+    schedule = parse_faults(texts, "--faults") if texts else FaultSchedule.empty()
+    schedule.check(cfg)
+    return schedule
 
 
 # ----------------------------------------------------------------------------------------------------------

@@ -13,9 +13,10 @@ from typing import TYPE_CHECKING
 from ..config import RigConfig, config_to_toml
 from ..errors import ConfigError
 from ..output_paths import check_output_dir, check_output_file
-from ._common import EXIT_OK, new_run_dir, print_json
+from ._common import EXIT_OK, add_faults_option, fault_schedule, new_run_dir, print_json
 
 if TYPE_CHECKING:
+    from ..faults import FaultSchedule
     from ..simulate import SimulationResult
 
 # The reference point of the paper (MODEL.md §13, Fig. 10) that `run-default` simulates.
@@ -43,6 +44,7 @@ def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser)
                    help="write the run to this .npz file")
     p.add_argument("--figures", type=Path, default=None, metavar="DIR",
                    help="write orbit.png, poincare.png, spectrum.png and overview.png into DIR")
+    add_faults_option(p)
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=simulate_constant_speed)
 
@@ -69,15 +71,22 @@ def _summary_lines(summary: dict, cfg: RigConfig) -> list[str]:
         f"journals: max eccentricity ratio {e1:.3f} (node {b1}), {e2:.3f} (node {b2})",
         f"Disk-2 x spectrum: {lines or 'no line (less than one revolution recorded)'}",
         f"solver: {s['steps']} steps, {s['rejected_steps']} rejected, real-time factor {rtf}",
-    ]
+    ] + _fault_lines(s.get("faults", []))
+
+
+def _fault_lines(faults: list[dict], most: int = 10) -> list[str]:
+    """The schedule, one entry per line up to ``most`` (no line without faults; the JSON has them all)."""
+    lines = [f"fault at t = {f['t_s']:g} s (from the start, transient included): {f['key']} = {f['value']:g}"
+             + (f" over {f['ramp_s']:g} s" if f["ramp_s"] else "") for f in faults[:most]]
+    return lines + ([f"... and {len(faults) - most} more faults"] if len(faults) > most else [])
 
 
 def _run_constant_speed(cfg: RigConfig, speed_rpm: float, duration_s: float, transient_revs: int,
-         fs_hz: float | None) -> SimulationResult:
+         fs_hz: float | None, faults: FaultSchedule | None = None) -> SimulationResult:
     from ..simulate import run_constant_speed
 
     try:
-        return run_constant_speed(cfg, speed_rpm, duration_s, transient_revs, fs_hz)
+        return run_constant_speed(cfg, speed_rpm, duration_s, transient_revs, fs_hz, faults=faults)
     except ConfigError as exc:
         if exc.key in _SIMULATE_FLAGS:
             # The text may name the other arguments too ("shorten duration_s or lower fs_hz"); a name
@@ -94,7 +103,9 @@ def simulate_constant_speed(args: argparse.Namespace, cfg: RigConfig) -> int:
         check_output_file(args.out, "--out")
     if args.figures is not None:
         check_output_dir(args.figures, "--figures")
-    result = _run_constant_speed(cfg, args.speed_rpm, args.duration_s, args.transient_revs, args.fs_hz)
+    faults = fault_schedule(args.faults, cfg)
+    result = _run_constant_speed(cfg, args.speed_rpm, args.duration_s, args.transient_revs, args.fs_hz,
+                                 faults)
     written = []
     if args.out is not None:
         written.append(save_npz(result, args.out))
