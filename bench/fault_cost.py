@@ -1,0 +1,108 @@
+"""Fault benchmark: what the fault models (MODEL.md §16) cost the solver, as a real-time-factor ratio.
+
+At 5200 rpm, default solver settings, the nominal rotor against the same rotor with a breathing crack
+(element 8, next to Disk 1, β = 0.2) and a flexible stator (a 2-kg ring on 5e7 N/m and 200 N s/m: 796 Hz,
+ζ = 1 %), and each of the two alone to tell their shares apart. Each case runs 150 transient revolutions
+from the static equilibrium, then 64 timed ones from a snapshot; the cases are timed in turn, round after
+round, in this process (best of the rounds), so a busy shared host slows them alike and the ratio to the
+nominal case is what the figure is. The issue's requirement: crack and flexible stator together cost at
+most 20 % of the RTF (ratio ≥ 0.8).
+
+Run: ``NUMBA_NUM_THREADS=1 python -m bench faults`` (``--quick``: shorter runs, one round).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from dataclasses import dataclass
+
+from rotor_rig.config import load_config
+from rotor_rig.model import build_model
+from rotor_rig.reduced_model import reduce_model
+from rotor_rig.solver.simulator import SimState, Simulator
+from rotor_rig.speed import SpeedProfile
+
+SPEED_RPM = 5200.0
+REQUIRED_RATIO = 0.8
+CRACK = ("crack.element=8", "crack.stiffness_loss=0.2")
+STATOR = ("stator.mass=2", "stator.stiffness=5e7", "stator.damping=200")
+
+
+@dataclass(frozen=True)
+class Case:
+    name: str
+    overrides: tuple[str, ...] = ()
+
+
+CASES = (
+    Case("nominal"),
+    Case("crack (element 8, beta 0.2)", CRACK),
+    Case("flexible stator (2 kg, 5e7 N/m)", STATOR),
+    Case("crack + flexible stator", CRACK + STATOR),
+)
+
+
+def _prepared(case: Case, transient_revs: int) -> tuple[Simulator, SimState]:
+    sim = Simulator(reduce_model(build_model(load_config(overrides=list(case.overrides)))),
+                    SpeedProfile.constant(SPEED_RPM))
+    sim.advance(transient_revs * 60.0 / SPEED_RPM)
+    return sim, sim.snapshot()
+
+
+def run(quick: bool = False) -> dict:
+    """Time every case; return the figures, RTF ratios against the nominal case included."""
+    transient, revs, rounds = (60, 32, 1) if quick else (150, 64, 5)
+    prepared = [_prepared(c, transient) for c in CASES]
+    duration = revs * 60.0 / SPEED_RPM
+    best = [float("inf")] * len(CASES)
+    work = [(0, 0)] * len(CASES)
+    for _ in range(rounds):
+        for i, (sim, state) in enumerate(prepared):
+            sim.restore(state)
+            s0, f0 = sim.stats.steps, sim.stats.rhs_evaluations
+            wall = time.perf_counter()
+            sim.advance(duration)
+            best[i] = min(best[i], time.perf_counter() - wall)
+            work[i] = (sim.stats.steps - s0, sim.stats.rhs_evaluations - f0)
+    nominal_rtf = duration / best[0]
+    cases = []
+    for case, (sim, _), wall, (steps, fevals) in zip(CASES, prepared, best, work, strict=True):
+        rtf = duration / wall
+        cases.append({"case": case.name, "overrides": list(case.overrides), "rtf": rtf,
+                      "ratio_to_nominal": rtf / nominal_rtf, "steps_per_rev": steps / revs,
+                      "rhs_per_rev": fevals / revs, "lateral_coordinates": sim.reduced.n_lateral,
+                      "us_per_step": wall / steps * 1e6})
+    both = cases[-1]["ratio_to_nominal"]
+    return {"speed_rpm": SPEED_RPM, "timed_revs": revs, "rounds": rounds,
+            "numba_threads": os.environ.get("NUMBA_NUM_THREADS", "unset"), "cases": cases,
+            "faults_ratio": both, "required_ratio": REQUIRED_RATIO, "meets": both >= REQUIRED_RATIO}
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m bench faults", description=__doc__.splitlines()[0])
+    ap.add_argument("--json", action="store_true", help="print the figures as JSON")
+    ap.add_argument("--quick", action="store_true", help="shorter runs, one round (smoke test)")
+    args = ap.parse_args(argv)
+    res = run(quick=args.quick)
+    if args.json:
+        print(json.dumps(res, indent=2))
+        return 0
+    print(f"fault cost at {res['speed_rpm']:g} rpm: {res['timed_revs']} timed revolutions, best of "
+          f"{res['rounds']} rounds, NUMBA_NUM_THREADS={res['numba_threads']}")
+    print(f"{'case':34s} {'RTF':>7s} {'x nominal':>9s} {'coords':>6s} {'steps/rev':>9s} {'rhs/rev':>8s} "
+          f"{'us/step':>8s}")
+    for r in res["cases"]:
+        print(f"{r['case']:34s} {r['rtf']:7.1f} {r['ratio_to_nominal']:9.2f} {r['lateral_coordinates']:6d} "
+              f"{r['steps_per_rev']:9.1f} {r['rhs_per_rev']:8.1f} {r['us_per_step']:8.2f}")
+    verdict = "meets" if res["meets"] else "MISSES"
+    print(f"crack + flexible stator: {res['faults_ratio']:.2f}x the nominal RTF; {verdict} the "
+          f"{res['required_ratio']:g}x requirement (faults cost <= 20 %)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
