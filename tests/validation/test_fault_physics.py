@@ -472,27 +472,10 @@ def test_open_crack_static_deflection_against_unit_load(element: int, normal_deg
         np.testing.assert_allclose(ur[node8], fe, rtol=0, atol=1e-9 * abs(base * load))
 
 
-def test_breathing_crack_under_gravity_quasi_static() -> None:
-    """At 30 rpm on rigid supports the crack (element 8, β = 0.3, γ = 90°) breathes slowly under gravity:
-    closed at φ = 0 (normal up, f = 0), fully open at φ = π (normal down, along the sag). The run must follow
-    the FE statics of K − β f(φ) K_ξ(φ + γ), f = (1 + cos(φ + γ + π/2))/2, all revolution long, and at φ = π
-    Disk 1 must hang lower by the unit-load extra deflection of the gravity moment over the open element.
-
-    Starting closed, the run starts in equilibrium and the crack opens without exciting the rotor; the
-    dynamic error is (2Ω/ω_1)² ≈ 3e-4 (1-Hz breathing, 60.6-Hz first mode). Tolerance 1e-3 of the extra sag,
-    at rtol 1e-6 (measured 2.6e-4). Node 8 is a boundary coordinate, so the reduction is exact there.
-    """
-    beta, element, rpm = 0.3, 8, 30.0
-    cfg = load_config(overrides=RIGID + NO_UNBALANCE + ["rub.enabled=false", f"crack.element={element}",
-                                                        f"crack.stiffness_loss={beta}", "crack.angle_deg=90"])
-    model = build_model(cfg)
-    red = reduce_model(model)
-    sim = Simulator(red, SpeedProfile.constant(rpm), fs_hz=256 * rpm / 60, rtol=1e-6)
-    chunk = sim.advance(60.0 / rpm)
-    x8, y8 = sim.node_xy(chunk, 8)
-    np.testing.assert_allclose(chunk.phase_rad[128], math.pi, rtol=1e-12)
-
-    # Hand: gravity's moment and shear (shaft weight, both disks, reactions by statics); unit load at Disk 1.
+def gravity_moment_shear(model: RotorModel):
+    """z ↦ (M, V) of gravity on the shaft simply supported at the bearing nodes (shaft weight from z = 0, both
+    disks; reactions by statics), upward-positive as in `moment_shear`."""
+    cfg = model.config
     s, g = cfg.shaft, cfg.gravity.g
     length = s.n_elements * s.element_length
     q = s.density * math.pi * s.diameter**2 / 4 * g
@@ -501,14 +484,52 @@ def test_breathing_crack_under_gravity_quasi_static() -> None:
     rb = (q * length * (length / 2 - za) - sum(f * (z - za) for f, z in disks)) / (zb - za)
     ra = q * length - sum(f for f, _ in disks) - rb
     weight = [(ra, za), (rb, zb), *disks]
+    return lambda z: moment_shear(z, weight, -q)
+
+
+@pytest.mark.parametrize(("element", "node"), [
+    (8, 8),  # mid-span, sagging: tension at the bottom
+    pytest.param(13, 14, marks=pytest.mark.xfail(strict=True, reason=(
+        "the simulator opens every crack when its normal points down (CRACK_SAG_ANGLE_RAD = -pi/2, the "
+        "direction of the gravity deflection); element 13, between bearing 2 and the overhung Disk 2, is "
+        "hogging under gravity (tension at the top), so its crack opens when the normal points up"))),
+])
+def test_breathing_crack_under_gravity_quasi_static(element: int, node: int) -> None:
+    """At 30 rpm on rigid supports a crack (β = 0.3) breathes slowly under gravity. It is open when its normal
+    points to the tension side of the element's static bending (Mayes & Davies): down where gravity's moment
+    sags the element (M > 0 here), up where it hogs it (M < 0: elements 1 and 12–14, next to and on the
+    overhang). γ is chosen so that the crack is closed at φ = 0 (normal towards the compressed side) and fully
+    open at φ = π; θ_open = ∓π/2 is the tension side, f = (1 + cos(φ + γ − θ_open))/2. The run must follow
+    the FE statics of K − β f(φ) K_ξ(φ + γ) all revolution long, and at φ = π the node must have moved by the
+    unit-load extra deflection of gravity's moment over the open element.
+
+    Starting closed, the run starts in equilibrium and the crack opens without exciting the rotor; the
+    dynamic error is (2Ω/ω_1)² ≈ 3e-4 (1-Hz breathing, 60.6-Hz first mode). Tolerance 1e-3 of the extra
+    deflection, at rtol 1e-6 (measured 2.6e-4 at element 8). Both crack nodes are boundary coordinates, so
+    the reduction is exact at ``node``.
+    """
+    beta, rpm = 0.3, 30.0
+    probe = RIGID + NO_UNBALANCE + ["rub.enabled=false", f"crack.element={element}"]
+    model = build_model(load_config(overrides=probe))
+    gravity = gravity_moment_shear(model)
+    z_mid = (model.z[element - 1] + model.z[element]) / 2
+    theta_open = -0.5 * math.pi if gravity(z_mid)[0] > 0 else 0.5 * math.pi
+    gamma_deg = math.degrees(theta_open + math.pi)
+    cfg = load_config(overrides=probe + [f"crack.stiffness_loss={beta}", f"crack.angle_deg={gamma_deg}"])
+    model = build_model(cfg)
+    red = reduce_model(model)
+    sim = Simulator(red, SpeedProfile.constant(rpm), fs_hz=256 * rpm / 60, rtol=1e-6)
+    chunk = sim.advance(60.0 / rpm)
+    xn, yn = sim.node_xy(chunk, node)
+    np.testing.assert_allclose(chunk.phase_rad[128], math.pi, rtol=1e-12)
+
     ei, kga = beam_section(model)
-    unit = unit_forces(model, model.z[8 - 1])
+    unit = unit_forces(model, model.z[node - 1])
     extra_up = (1 / (1 - beta) - 1) * unit_load_integral(
-        model.z[element - 1], model.z[element], lambda z: moment_shear(z, weight, -q),
-        lambda z: moment_shear(z, unit), ei, kga)
-    assert extra_up < -1e-6  # more sag, 5.3 µm
-    np.testing.assert_allclose(y8[128] - y8[0], extra_up, rtol=1e-3)
-    assert abs(x8[128] - x8[0]) < 1e-3 * abs(extra_up)
+        model.z[element - 1], model.z[element], gravity, lambda z: moment_shear(z, unit), ei, kga)
+    assert abs(extra_up) > 1e-7  # 5.3 µm down at Disk 1 (element 8), 0.19 µm down at Disk 2 (element 13)
+    np.testing.assert_allclose(yn[128] - yn[0], extra_up, rtol=1e-3)
+    assert abs(xn[128] - xn[0]) < 1e-3 * abs(extra_up)
 
     # The whole revolution against the FE statics with the breathing stiffness.
     lat = model.lateral
@@ -519,12 +540,12 @@ def test_breathing_crack_under_gravity_quasi_static() -> None:
         for k in (X, Y):
             Kb[dof(nd, k), dof(nd, k)] += cfg.bearing.linear_stiffness
     for i in range(0, len(chunk.t_s), 16):
-        theta = chunk.phase_rad[i] + math.radians(cfg.crack.angle_deg)
-        f_open = (1 + math.cos(theta + math.pi / 2)) / 2
+        theta = chunk.phase_rad[i] + math.radians(gamma_deg)
+        f_open = (1 + math.cos(theta - theta_open)) / 2
         K = Kb.copy()
         K[np.ix_(cdofs, cdofs)] -= beta * f_open * crack_plane_k(red, theta)
         u = np.linalg.solve(K[np.ix_(lat, lat)], model.f_gravity[lat])
-        np.testing.assert_allclose([x8[i], y8[i]], [u[pos[dof(8, X)]], u[pos[dof(8, Y)]]], rtol=0,
+        np.testing.assert_allclose([xn[i], yn[i]], [u[pos[dof(node, X)]], u[pos[dof(node, Y)]]], rtol=0,
                                    atol=1e-3 * abs(extra_up))
 
 
