@@ -8,12 +8,14 @@ So the bag does not depend on how far behind a loaded recorder runs.
 The machine: the parameters ``config_file``, ``overrides`` (as the simulator's) and the probe setup
 (``probes``, ``probe_noise_m``, ``probe_runout_m``, ``probe_runout_phase_deg``, ``gap_voltage``,
 ``noise_seed``, as the simulator's) are loaded and validated here and written into the bag
-(`rotor_rig.bag.rig.machine_record`), so ``diagnose``, ``score`` and ``view`` know the rig it recorded.
+(`rotor_rig.bag.rig.machine_record`), so ``diagnose``, ``score`` and ``view`` know the rig it recorded; so is
+the start fault schedule (``faults`` or ``faults_file``, as the simulator's, recorded as given).
 """
 
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -24,6 +26,7 @@ from nodes.spin import run_node
 from rotor_rig.bag import BagWriter, message_definition
 from rotor_rig.bag.rig import CONFIG_RECORD, has_head_stamp, head_stamp_ns, machine_record
 from rotor_rig.config import load_config
+from rotor_rig.errors import ConfigError
 
 SUBSCRIBER_DEPTH = 1000
 
@@ -73,7 +76,22 @@ class RecorderNode(Node):
             "gap_voltage": bool(self.declare_parameter("gap_voltage", False).value),
             "seed": int(self.declare_parameter("noise_seed", 0).value),
         }
-        return machine_record(cfg, config_file=config_file, overrides=overrides, probe_setup=setup)
+        return machine_record(cfg, config_file=config_file, overrides=overrides, probe_setup=setup,
+                              faults=self._faults_text())
+
+    def _faults_text(self) -> str:
+        """The start fault schedule as the simulator is given it (text, or the content of its file). Not
+        parsed here (that imports the force laws, numba and all): the simulator checks it."""
+        text = str(self.declare_parameter("faults", "").value)
+        file = str(self.declare_parameter("faults_file", "").value)
+        if text and file:
+            raise ConfigError("faults_file", file, "either faults or faults_file, not both")
+        if not file:
+            return text
+        try:
+            return Path(file).read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as e:
+            raise ConfigError("faults_file", file, f"a readable fault file ({e})") from None
 
     def _writer_for(self, channel: int, stamped: bool):
         def write(data: bytes) -> None:

@@ -6,6 +6,11 @@ when it arrives after the integrator passed start_s, from the first sample insta
 time (counted in SimStats.late_trajectories). So the simulated speed depends on the trajectories alone, not
 on when they arrive. The node owns what is ROS or wall time: services, the pacing timer, publishing; its
 parameters are in `nodes.simulator_params` (model parameters fixed while running: /rig/reset rebuilds).
+
+Faults: each run starts on the start schedule (parameter ``faults`` or ``faults_file``); a /rig/fault_command
+is checked and timed by `rotor_rig.rig.live_faults.request_fault` (``fault_lead_s`` ahead of the published
+time when it asks for no time), answered on the latched /rig/fault_status, and the schedule in force, with
+the applied times, goes out on the latched /rig/fault_schedule at each start and each accepted command.
 """
 
 from __future__ import annotations
@@ -23,9 +28,11 @@ from nodes import convert, simulator_params, topics
 from nodes.matching import writers_matched
 from nodes.spin import run_node
 from rotor_rig.errors import RotorRigError
+from rotor_rig.faults import FaultEntry
 from rotor_rig.model import build_model
 from rotor_rig.reduced_model import reduce_model
 from rotor_rig.rig import RigRunner, RigStats
+from rotor_rig.rig.live_faults import FaultAnswer, request_fault
 from rotor_rig.rig.pacing import Pacer
 
 MAX_CHUNKS_PER_TICK = 5  # catch-up limit, so a slow tick never starves the subscriptions
@@ -44,9 +51,11 @@ class SimulatorNode(Node):
         self.add_on_set_parameters_callback(self._on_set_parameters)
         self.pub = {t.name: self.create_publisher(t.msgtype, t.name, t.qos) for t in
                     (topics.CLOCK, topics.PROBES, topics.KEYPHASOR, topics.SPEED, topics.GROUND_TRUTH,
-                     topics.STATS)}
+                     topics.STATS, topics.FAULT_STATUS, topics.FAULT_SCHEDULE)}
         self.create_subscription(topics.SPEED_TRAJECTORY.msgtype, topics.SPEED_TRAJECTORY.name,
                                  self._on_trajectory, topics.SPEED_TRAJECTORY.qos)
+        self.create_subscription(topics.FAULT_COMMAND.msgtype, topics.FAULT_COMMAND.name,
+                                 self._on_fault_command, topics.FAULT_COMMAND.qos)
         self.create_service(Trigger, "/rig/pause", self._on_pause)
         self.create_service(Trigger, "/rig/resume", self._on_resume)
         self.create_service(StepChunks, "/rig/step_chunks", self._on_step_chunks)
@@ -95,8 +104,12 @@ class SimulatorNode(Node):
         self.runner = RigRunner(self.reduced, self.setup, self.cfg, chunk_s=st.chunk_s,
                                 lookahead_chunks=st.lookahead_chunks, stop_at_s=st.stop_at_s)
         self.late = 0  # chunks published late
+        self.fault_sequence = 0  # /rig/fault_schedule messages of this run
         self._anchor()
         self._arm()
+        # A status to match on: `rotor-rig cmd fault` waits for the latched one before it sends.
+        ready = FaultAnswer(0, True, "", _NO_ENTRY, 0.0)
+        self.pub[topics.FAULT_STATUS.name].publish(convert.fault_status_to_msg(ready, 0.0))
         self.pub[topics.CLOCK.name].publish(convert.clock_to_msg(0.0))
 
     def _anchor(self) -> None:
@@ -109,11 +122,12 @@ class SimulatorNode(Node):
             if traj.start_s != 0.0:
                 return  # from before a reset: the speed node answers our /clock 0 with a new initial one
             try:
-                self.runner.start(traj)
+                self.runner.start(traj, faults=self.settings.faults)
             except RotorRigError:
                 log.error(self.runner.error)
                 self._publish_stats()  # at once: a caller waiting on the start (rotor-rig cmd reset-sim)
                 return
+            self._publish_fault_schedule()
             self._fill()
             log.info(f"started on trajectory {traj.sequence} at {traj.knots_rpm[0]:g} rpm")
             return
@@ -123,6 +137,26 @@ class SimulatorNode(Node):
                         f"its start {traj.start_s:.4f} s: applied from {splice.applied_s:.4f} s")
         if splice.rejected:
             log.error(f"trajectory {traj.sequence} rejected: {splice.rejected}")
+
+    def _on_fault_command(self, msg) -> None:
+        answer = request_fault(self.runner, convert.fault_command_from_msg(msg), self.settings.fault_lead_s)
+        e, log = answer.entry, self.get_logger()
+        if not answer.accepted:
+            log.error(f"fault command {msg.id} rejected: {answer.reason}")
+        else:
+            log.info(f"fault command {msg.id}: {e.key} = {e.value!r}"
+                     + (f" over {e.ramp_s:g} s" if e.ramp_s > 0 else "") + f" from t = {e.t_s:.4f} s"
+                     + (f" ({answer.late_s:.4f} s late)" if answer.late_s else ""))
+        t = self.runner.t_published_s
+        self.pub[topics.FAULT_STATUS.name].publish(convert.fault_status_to_msg(answer, t))
+        if answer.accepted:
+            self._publish_fault_schedule()
+
+    def _publish_fault_schedule(self) -> None:
+        self.fault_sequence += 1
+        msg = convert.fault_schedule_to_msg(self.runner.faults, self.runner.t_published_s,
+                                            self.fault_sequence, self.resets)
+        self.pub[topics.FAULT_SCHEDULE.name].publish(msg)
 
     def _tick(self) -> None:
         """Publish each computed chunk when it is due (`Pacer`), keep ``lookahead`` chunks computed ahead (a
@@ -216,6 +250,7 @@ class SimulatorNode(Node):
     def _on_reset(self, request, response):
         try:
             cfg = self.settings.config(self, list(request.overrides))
+            self.settings.faults.check(cfg)  # the start schedule must hold on the new machine too
             reduced = reduce_model(build_model(cfg))
         except RotorRigError as e:
             return _answer(response, False, str(e))
@@ -234,6 +269,9 @@ class SimulatorNode(Node):
                          self.paused or not runner.started or bool(self.awaited), runner.error, self.resets)
         wall = self.get_clock().now().to_msg()
         self.pub[topics.STATS.name].publish(convert.sim_stats_to_msg(stats, wall_stamp=wall))
+
+
+_NO_ENTRY = FaultEntry(0.0, "", 0.0)  # the entry of a status that answers no command
 
 
 def _answer(response, success: bool, message: str):

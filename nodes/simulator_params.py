@@ -4,7 +4,8 @@ Model parameters are ROS parameters named ``section.key`` (e.g. ``rub.clearance`
 preset's values as defaults; ``config_file`` and ``overrides`` (``section.key=value`` strings, as ``--set``)
 apply too, in the order config_file, parameters, overrides. They are validated at start (exit 2 with the
 reason) and fixed while running: /rig/reset rebuilds with new overrides. The start-only ones (chunk length,
-lookahead, probes ...) are read once; only ``real_time_factor`` can be set live (`vet`).
+lookahead, probes, the start fault schedule ``faults`` or ``faults_file`` ...) are read once; only
+``real_time_factor`` can be set live (`vet`). Faults change live by /rig/fault_command instead.
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.node import Node
@@ -19,12 +21,13 @@ from rclpy.parameter import Parameter
 
 from rotor_rig.config import RigConfig
 from rotor_rig.errors import ConfigError
+from rotor_rig.faults import FaultSchedule, parse_faults
 from rotor_rig.probes import ProbeSetup
 from rotor_rig.rig.machine import config_parameters, probe_setup, rig_config
 
 START_PARAMS = ("config_file", "overrides", "chunk_s", "lookahead_chunks", "stats_period_s", "probes",
                 "await_subscribers", "stop_at_s", "probe_noise_m", "probe_runout_m", "probe_runout_phase_deg",
-                "gap_voltage", "noise_seed", "start_paused")
+                "gap_voltage", "noise_seed", "start_paused", "faults", "faults_file", "fault_lead_s")
 STRINGS, DOUBLES = Parameter.Type.STRING_ARRAY, Parameter.Type.DOUBLE_ARRAY
 
 
@@ -42,6 +45,8 @@ class SimulatorSettings:
     start_paused: bool
     stop_at_s: float
     await_subscribers: tuple[str, ...]
+    faults: FaultSchedule  # the schedule every run (and every run after /rig/reset) starts with
+    fault_lead_s: float  # how far ahead of the published time a live fault "as soon as possible" acts
 
     def config(self, node: Node, reset_overrides: list[str]) -> RigConfig:
         """The configuration: config_file, then parameters that differ from it, then the override strings."""
@@ -88,9 +93,24 @@ def declare(node: Node) -> tuple[SimulatorSettings, RigConfig, ProbeSetup]:
     # before our writers have matched their readers. The graph showing their subscriptions is not enough: a
     # writer matches a discovered reader a little later.
     awaited = tuple(param("await_subscribers", STRINGS).value or [])
+    faults = start_faults(str(param("faults", "").value), str(param("faults_file", "").value))
+    faults.check(cfg)
+    # Like the speed node's lead_s: more than the lookahead, or live faults act late.
+    lead = _checked("fault_lead_s", float(param("fault_lead_s", 0.25).value), lambda v: 0 <= v <= 10,
+                    "a lead time in [0, 10] s")
     settings = SimulatorSettings(config_file, base_overrides, rtf, chunk_s, lookahead, stats_period_s,
-                                 model_keys, start_paused, stop_at_s, awaited)
+                                 model_keys, start_paused, stop_at_s, awaited, faults, lead)
     return settings, cfg, setup
+
+
+def start_faults(text: str, file: str) -> FaultSchedule:
+    """The start schedule: parameter ``faults`` (entries ``T:KEY=VALUE[/RAMP_S],...``) or ``faults_file``
+    (a file of them, as `rotor-rig run` / `up` write ``<run dir>/faults.txt``), not both; empty: none."""
+    if text and file:
+        raise ConfigError("faults_file", file, "either faults or faults_file, not both")
+    if file:
+        return parse_faults(Path(file), "faults_file")
+    return parse_faults(text, "faults") if text.strip() else FaultSchedule.empty()
 
 
 def vet(params: list[Parameter], model_keys: dict[str, object]) -> SetParametersResult:

@@ -13,10 +13,10 @@ whether it opens so. Messages without one keep their receive time (on the rig's 
 The machine
 -----------
 `machine_record` is the effective configuration of a run (preset, ``--config`` file, ``--set`` overrides,
-the resulting TOML, the probe setup) as a ``str -> str`` map, stored by `rotor_rig.bag.BagWriter` twice: as
-the MCAP metadata record `CONFIG_RECORD` and as ``custom_data`` in ``metadata.yaml``. `read_machine` reads it
-back (from either), `bag_config` turns it into the `RigConfig` that ``diagnose``, ``score`` and ``view`` use,
-with ``--config`` / ``--set`` of the command line on top.
+the resulting TOML, the probe setup, the start fault schedule) as a ``str -> str`` map, stored by
+`rotor_rig.bag.BagWriter` twice: as the MCAP metadata record `CONFIG_RECORD` and as ``custom_data`` in
+``metadata.yaml``. `read_machine` reads it back (from either), `bag_config` turns it into the `RigConfig`
+that ``diagnose``, ``score`` and ``view`` use, with ``--config`` / ``--set`` of the command line on top.
 """
 
 from __future__ import annotations
@@ -40,7 +40,7 @@ __all__ = ["CONFIG_RECORD", "bag_config", "has_head_stamp", "head_stamp_ns", "ma
 
 #: Name of the MCAP metadata record (and the key prefix of ``custom_data``) holding the machine.
 CONFIG_RECORD = "rotor_rig_config"
-_KEYS = ("version", "preset", "config_file", "overrides", "config_toml", "probe_setup")
+_KEYS = ("version", "preset", "config_file", "overrides", "config_toml", "probe_setup", "faults")
 _TIME_TYPES = frozenset({"std_msgs/Header", "Header", "std_msgs/msg/Header", "builtin_interfaces/Time",
                          "builtin_interfaces/msg/Time"})
 _LE = struct.Struct("<iI")
@@ -80,8 +80,8 @@ def head_stamp_ns(data: bytes | bytearray | memoryview) -> int | None:
 
 
 def machine_record(cfg: RigConfig, *, config_file: str | os.PathLike[str] | None = None,
-                   overrides: Sequence[str] = (), probe_setup: Mapping[str, Any] | None = None
-                   ) -> dict[str, str]:
+                   overrides: Sequence[str] = (), probe_setup: Mapping[str, Any] | None = None,
+                   faults: str = "") -> dict[str, str]:
     """The effective configuration of a run as the ``str -> str`` map a bag stores.
 
     Parameters
@@ -97,12 +97,16 @@ def machine_record(cfg: RigConfig, *, config_file: str | os.PathLike[str] | None
         probes of the configuration, `rotor_rig.probes.default_probes`; ``noise_m``, ``runout_m``,
         ``runout_phase_deg``, ``gap_voltage``, ``seed``); the default setup when omitted. Must be
         JSON-serialisable.
+    faults : str
+        The fault schedule the run started with, in the text form of ``--faults`` (``T:KEY=VALUE[/RAMP_S]``
+        entries, comma- or line-separated; `rotor_rig.faults.parse_faults` reads it back); "" for none. Live
+        faults are in the bag's /rig/fault_schedule.
 
     Returns
     -------
     dict of str to str
         Keys ``version``, ``preset``, ``config_file``, ``overrides`` (JSON list), ``config_toml`` (the whole
-        effective configuration, `rotor_rig.config.config_to_toml`) and ``probe_setup`` (JSON).
+        effective configuration, `rotor_rig.config.config_to_toml`), ``probe_setup`` (JSON) and ``faults``.
     """
     from rotor_rig import __version__
     from rotor_rig.config import DEFAULT_PRESET, config_to_toml
@@ -117,7 +121,7 @@ def machine_record(cfg: RigConfig, *, config_file: str | os.PathLike[str] | None
     return {"version": __version__, "preset": DEFAULT_PRESET,
             "config_file": str(Path(config_file).resolve()) if config_file else "",
             "overrides": json.dumps([str(o) for o in overrides]), "config_toml": config_to_toml(cfg),
-            "probe_setup": setup_json}
+            "probe_setup": setup_json, "faults": str(faults)}
 
 
 def read_machine(path: str | os.PathLike[str]) -> dict[str, str] | None:

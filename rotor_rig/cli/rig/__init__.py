@@ -2,10 +2,11 @@
 
 ``up`` runs the rig (simulator, speed-command node and, unless ``--no-record``, the recorder) until Ctrl-C or
 a node dies (`rotor_rig.cli.rig.up`); ``cmd`` sends one speed command or simulator service call to a running
-rig and prints its answer (`rotor_rig.cli.rig.cmd`); ``run`` is the main job: a whole speed profile,
-fast-forwarded, recorded, read back and summarised (`rotor_rig.cli.rig.run`). This module holds their
-parsers; `rotor_rig.cli.rig.options` their defaults and input checks, `rotor_rig.cli.rig.ros` what they share
-of ROS.
+rig and prints its answer (`rotor_rig.cli.rig.cmd`; ``cmd fault``, a live fault, in
+`rotor_rig.cli.rig.fault_cmd`); ``run`` is the main job: a whole speed profile, fast-forwarded, recorded,
+read back and summarised (`rotor_rig.cli.rig.run`). ``up`` and ``run`` take a start fault schedule
+(``--faults``). This module holds their parsers; `rotor_rig.cli.rig.options` their defaults and input
+checks, `rotor_rig.cli.rig.ros` what they share of ROS.
 
 rclpy and ``nodes`` are imported inside the command functions only: ``rotor_rig`` stays the ROS-free library.
 """
@@ -15,7 +16,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from .._common import add_faults_option
 from .cmd import send_rig_command
+from .fault_cmd import send_fault_command
 from .options import (
     DEFAULT_CMD_TIMEOUT_S,
     DEFAULT_RUN_RTF,
@@ -45,6 +48,7 @@ def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser)
     p.add_argument("--live-diagnostics", action="store_true",
                    help="also run the diagnostics node live (its events go into the bag); the summary's "
                         "diagnosis is always computed from the recording")
+    add_faults_option(p)
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=run_rig_job)
 
@@ -54,6 +58,7 @@ def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser)
     p.add_argument("--start-rpm", type=float, default=DEFAULT_START_RPM, metavar="R",
                    help=f"initial speed when no --profile is given (rpm, default {DEFAULT_START_RPM:g})")
     p.add_argument("--profile", default=None, metavar="FILE|TEXT", help="initial speed profile")
+    add_faults_option(p)
     rec = p.add_mutually_exclusive_group()
     rec.add_argument("--record", type=Path, default=None, metavar="DIR",
                      help="run directory (default recordings/<UTC timestamp>/); the bag goes into DIR/bag")
@@ -99,3 +104,12 @@ def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser)
     add("reset-sim", "rebuild the simulator with the --set overrides and restart at t = 0 (/rig/reset)")
     for c in cmds.choices.values():
         c.set_defaults(func=send_rig_command)
+    c = add("fault", "change a run-time fault key live (/rig/fault_command), e.g. disk2.eccentricity=1e-3")
+    c.add_argument("assignment", metavar="KEY=VALUE",
+                   help="a run-time fault key and its new value, e.g. rub.clearance=0.3e-3")
+    c.add_argument("--ramp", type=float, default=0.0, metavar="S",
+                   help="ramp to VALUE over S seconds of simulation time (default 0: a step)")
+    c.add_argument("--at", type=float, default=0.0, metavar="T",
+                   help="simulation time to act from (s; default 0: as soon as possible, the simulator's "
+                        "present time plus its fault_lead_s, 0.25 s)")
+    c.set_defaults(func=send_fault_command)

@@ -124,8 +124,44 @@ def _await_restart(rclpy: Any, node: Any, stats: list[Any], before: int, message
     return EXIT_OK
 
 
-def _send_command(rclpy: Any, node: Any, args: argparse.Namespace) -> int:
+def command_matched(node: Any, pub: Any, topic: str, statuses: list[Any]) -> Callable[[], bool]:
+    """A condition to spin on before a command goes out on ``topic`` through ``pub``: matched with every
+    subscriber the graph shows (the commanded node, a recorder), and the latched status received into
+    ``statuses``, so the answer is the first status after it.
+
+    A recorder the graph already knows as a node must also show its subscription: on a loaded host its
+    endpoints are discovered seconds after its participant, and a command sent before that match is missing
+    from the bag. So the wait lasts until the recorder's endpoints are seen at all (up to the caller's
+    deadline), then RECORDER_GRACE_S more for the command topic among them: a recorder told not to record
+    commands never shows that one.
+    """
     from rclpy.node import NodeNameNonExistentError
+
+    since: list[float] = []
+
+    def recorder_seen() -> bool:
+        try:
+            return bool(node.get_subscriber_names_and_types_by_node(RECORDER, "/"))
+        except NodeNameNonExistentError:
+            return False
+
+    def matched() -> bool:
+        n = pub.get_subscription_count()
+        if n == 0 or n < node.count_subscribers(topic) or not statuses:
+            return False
+        if RECORDER not in node.get_node_names():
+            return True
+        if any(i.node_name == RECORDER for i in node.get_subscriptions_info_by_topic(topic)):
+            return True
+        if not recorder_seen():
+            return False
+        since[:] = since or [time.monotonic()]
+        return time.monotonic() - since[0] >= RECORDER_GRACE_S
+
+    return matched
+
+
+def _send_command(rclpy: Any, node: Any, args: argparse.Namespace) -> int:
     from rclpy.qos import QoSProfile
     from rotor_rig_msgs.msg import SpeedCommand
 
@@ -148,33 +184,7 @@ def _send_command(rclpy: Any, node: Any, args: argparse.Namespace) -> int:
     node.create_subscription(st.msgtype, st.name, statuses.append, status_qos)
     pub = node.create_publisher(ct.msgtype, ct.name, ct.qos)
     deadline = time.monotonic() + args.timeout
-    # Matched with every subscriber the graph shows (the speed node, a recorder), and the latched status
-    # received, so the answer is the first status after it. A recorder the graph already knows as a node
-    # must also show its subscription: on a loaded host its endpoints are discovered seconds after its
-    # participant, and a command sent before that match is missing from the bag. So the wait lasts until
-    # the recorder's endpoints are seen at all (up to --timeout), then RECORDER_GRACE_S more for the
-    # command topic among them: a recorder told not to record commands never shows that one.
-    since: list[float] = []
-
-    def recorder_seen() -> bool:
-        try:
-            return bool(node.get_subscriber_names_and_types_by_node(RECORDER, "/"))
-        except NodeNameNonExistentError:
-            return False
-
-    def matched() -> bool:
-        n = pub.get_subscription_count()
-        if n == 0 or n < node.count_subscribers(ct.name) or not statuses:
-            return False
-        if RECORDER not in node.get_node_names():
-            return True
-        if any(i.node_name == RECORDER for i in node.get_subscriptions_info_by_topic(ct.name)):
-            return True
-        if not recorder_seen():
-            return False
-        since[:] = since or [time.monotonic()]
-        return time.monotonic() - since[0] >= RECORDER_GRACE_S
-
+    matched = command_matched(node, pub, ct.name, statuses)
     ok = _spin_for(rclpy, node, matched, deadline)
     if not ok:
         raise _no_answer(f"{SPEED} (/rig/speed_command, /rig/speed_status)", args)

@@ -1,5 +1,6 @@
 """The rig commands' defaults and the checks of their input, run before any process starts (each a
-`ConfigError` naming the flag): real-time factor, speed profile, run directory.
+`ConfigError` naming the flag): real-time factor, speed profile, run directory; and the files of the run
+directory that pass long inputs to the nodes (the profile, the fault schedule).
 """
 
 from __future__ import annotations
@@ -7,11 +8,15 @@ from __future__ import annotations
 import datetime as _dt
 import math
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ...config import RigConfig
 from ...errors import ConfigError
 from ...output_paths import check_output_dir
 from .._common import new_run_dir
+
+if TYPE_CHECKING:
+    from ...faults import FaultSchedule
 
 DEFAULT_RUN_PROFILE = "hold:1000:2,ramp:5200:500,hold:5200:10,ramp:8000:500,hold:8000:2"
 DEFAULT_RUN_RTF = 5.0
@@ -104,6 +109,15 @@ def write_profile(run_dir: Path, text: str) -> str:
     exceeds the kernel's limit on one argument (``[Errno 7] Argument list too long``)."""
     path = (run_dir / "profile.txt").resolve()
     path.write_text(text + "\n", encoding="utf-8")
+    return str(path)
+
+
+def write_faults(run_dir: Path, schedule: FaultSchedule) -> str:
+    """Write the start fault schedule to ``run_dir/faults.txt``, one entry per line, for the simulator's and
+    the recorder's ``faults_file`` parameter (a file, as the profile: 10 000 entries exceed the limit on one
+    argument); return its absolute path."""
+    path = (run_dir / "faults.txt").resolve()
+    path.write_text("".join(f"{e.text()}\n" for e in schedule.entries), encoding="utf-8")
     return str(path)
 
 

@@ -15,8 +15,8 @@ from typing import TYPE_CHECKING, Any
 from ...bag.reader import committed_counts
 from ...config import RigConfig
 from ...errors import RotorRigError
-from .._common import EXIT_ERROR, EXIT_INTERRUPTED, EXIT_OK, check_domain
-from .options import check_profile, check_rtf, prepare_run_dir, profile_text, write_profile
+from .._common import EXIT_ERROR, EXIT_INTERRUPTED, EXIT_OK, check_domain, fault_schedule
+from .options import check_profile, check_rtf, prepare_run_dir, profile_text, write_faults, write_profile
 from .ros import (
     CHUNK_S,
     DIAGNOSTICS,
@@ -49,6 +49,7 @@ def run_rig_job(args: argparse.Namespace, cfg: RigConfig) -> int:
     check_domain(args.domain_id)
     text = profile_text(args.profile)
     duration = check_profile(text, cfg)
+    faults = fault_schedule(args.faults, cfg)
     run_dir = prepare_run_dir(args.out, "--out")
     bag_dir = run_dir / "bag"
     sigterm_as_interrupt()
@@ -63,14 +64,17 @@ def run_rig_job(args: argparse.Namespace, cfg: RigConfig) -> int:
     try:
         rig = RigWatcher(sup, node, rclpy)
         common = node_params(args)
-        sup.start(RECORDER, MODULES[RECORDER], {**common, "bag_dir": str(bag_dir), "use_sim_time": True})
+        # The simulator runs the start faults, the recorder stores them with the machine.
+        with_faults = {**common, "faults_file": write_faults(run_dir, faults)} if faults else common
+        sup.start(RECORDER, MODULES[RECORDER], {**with_faults, "bag_dir": str(bag_dir), "use_sim_time": True})
         awaited = [RECORDER]
         if args.live_diagnostics:
             sup.start(DIAGNOSTICS, MODULES[DIAGNOSTICS], common)
             awaited.append(DIAGNOSTICS)
         sup.start(SPEED, MODULES[SPEED], {**common, "profile_file": write_profile(run_dir, text)})
-        sup.start(SIMULATOR, MODULES[SIMULATOR], {**common, "real_time_factor": rtf, "start_paused": True,
-                                                  "chunk_s": CHUNK_S, "stats_period_s": STATS_PERIOD_S,
+        sup.start(SIMULATOR, MODULES[SIMULATOR], {**with_faults, "real_time_factor": rtf,
+                                                  "start_paused": True, "chunk_s": CHUNK_S,
+                                                  "stats_period_s": STATS_PERIOD_S,
                                                   "await_subscribers": awaited, "stop_at_s": duration})
         _run_profile(rig, bag_dir, duration, rtf, timing)
         _drain(rig, bag_dir, duration)
@@ -99,8 +103,8 @@ def run_rig_job(args: argparse.Namespace, cfg: RigConfig) -> int:
     summary = run_summary(rec, [t.name for t in topics.RECORDED])
     summary["diagnosis"] = _diagnose(rec, cfg)
     summary.update(run_dir=str(run_dir), bag_dir=str(bag_dir), profile=text, profile_duration_s=duration,
-                   target_rtf=rtf, wall_s=timing["wall_s"], total_wall_s=time.monotonic() - t_start,
-                   exit_codes=codes)
+                   faults=faults.text(), target_rtf=rtf, wall_s=timing["wall_s"],
+                   total_wall_s=time.monotonic() - t_start, exit_codes=codes)
     summary["achieved_rtf"] = summary["sim_duration_s"] / timing["wall_s"] if timing["wall_s"] > 0 else None
     reasons = []
     if not summary["probes_contiguous"]:
@@ -230,8 +234,10 @@ def summary_lines(s: dict[str, Any]) -> list[str]:
 
     msgs = ", ".join(f"{t} {n}" for t, n in s["messages"].items())
     contig = "yes" if s["probes_contiguous"] else f"no ({s['probe_gaps']} gaps)"
+    faults = [f"faults {excerpt(s['faults'], 200)}"] if s.get("faults") else []
     return [
         f"rig run of {excerpt(s['profile'], 200)}",  # a 10 000-segment profile is in summary.json whole
+        *faults,
         f"simulated {s['sim_duration_s']:.2f} s (profile {s['profile_duration_s']:g} s) in "
         f"{s['wall_s']:.2f} s "
         f"wall: RTF {num(s['achieved_rtf'], '.2f')} (target {s['target_rtf']:g}); "

@@ -15,8 +15,8 @@ from typing import Any
 from ...config import RigConfig
 from ...errors import ConfigError
 from ...output_paths import check_output_file
-from .._common import EXIT_ERROR, EXIT_INTERRUPTED, check_domain, check_port
-from .options import check_profile, check_rtf, prepare_run_dir, profile_text, write_profile
+from .._common import EXIT_ERROR, EXIT_INTERRUPTED, check_domain, check_port, fault_schedule
+from .options import check_profile, check_rtf, prepare_run_dir, profile_text, write_faults, write_profile
 from .ros import (
     CHUNK_S,
     DIAGNOSTICS,
@@ -48,6 +48,7 @@ def bring_up_rig(args: argparse.Namespace, cfg: RigConfig) -> int:
     if not (math.isfinite(args.start_rpm) and lim.min_rpm <= args.start_rpm <= lim.max_rpm):
         raise ConfigError("--start-rpm", args.start_rpm, f"a speed in [{lim.min_rpm:g}, {lim.max_rpm:g}] rpm "
                                                          "(solver.min_speed_rpm, solver.max_speed_rpm)")
+    faults = fault_schedule(args.faults, cfg)
     record = not args.no_record
     view = bool(args.view or args.view_rrd is not None)
     if args.view_rrd is not None:
@@ -63,6 +64,8 @@ def bring_up_rig(args: argparse.Namespace, cfg: RigConfig) -> int:
 
     sup = Supervisor(run_dir / "logs", args.domain_id)
     common = node_params(args)
+    # The simulator runs the start faults, the recorder stores them with the machine.
+    with_faults = {**common, "faults_file": write_faults(run_dir, faults)} if faults else common
     speed: dict[str, object] = {**common, "start_rpm": float(args.start_rpm)}
     if text:
         speed["profile_file"] = write_profile(run_dir, text)
@@ -71,10 +74,10 @@ def bring_up_rig(args: argparse.Namespace, cfg: RigConfig) -> int:
         if record:
             # The recorder gets the simulator's configuration, to store it in the bag (the machine).
             sup.start(RECORDER, MODULES[RECORDER],
-                      {**common, "bag_dir": str(run_dir / "bag"), "use_sim_time": True})
+                      {**with_faults, "bag_dir": str(run_dir / "bag"), "use_sim_time": True})
         sup.start(DIAGNOSTICS, MODULES[DIAGNOSTICS], common)
         sup.start(SPEED, MODULES[SPEED], speed)
-        sup.start(SIMULATOR, MODULES[SIMULATOR], {**common, "real_time_factor": rtf, "chunk_s": CHUNK_S,
+        sup.start(SIMULATOR, MODULES[SIMULATOR], {**with_faults, "real_time_factor": rtf, "chunk_s": CHUNK_S,
                                                   "await_subscribers": [RECORDER] if record else []})
         url = _start_viewer(sup, args, common) if view else None
         for c in sup.children:
@@ -143,7 +146,8 @@ def _wait_up_ready(sup: Any, domain: int | None, record: bool, viewer: bool = Fa
     node = rclpy.create_node(f"rotor_rig_up_{random.SystemRandom().randrange(16**6):06x}")
     try:
         rig = RigWatcher(sup, node, rclpy, watch_clock=False)
-        need_subs = {SPEED: [topics.SPEED_COMMAND.name], SIMULATOR: [topics.SPEED_TRAJECTORY.name]}
+        need_subs = {SPEED: [topics.SPEED_COMMAND.name],
+                     SIMULATOR: [topics.SPEED_TRAJECTORY.name, topics.FAULT_COMMAND.name]}
         if record:
             need_subs[RECORDER] = [t.name for t in topics.RECORDED]
         if viewer:
