@@ -23,7 +23,16 @@ from std_srvs.srv import Trigger  # noqa: E402
 
 from nodes import convert, topics  # noqa: E402
 from rotor_rig.faults import FaultSchedule, parse_faults  # noqa: E402
-from tests.nodes._graph import N_CHANNELS, N_SAMPLES, call, has_subscriber, spin_until, start, stop  # noqa: E402
+from tests.nodes._graph import (  # noqa: E402
+    N_CHANNELS,
+    N_SAMPLES,
+    call,
+    has_subscriber,
+    spin_until,
+    start,
+    stop,
+    wait_for_line,
+)
 
 START_FAULTS = "0.3:stator.offset_x=0.1e-3"
 LEAD_S = 0.25
@@ -193,3 +202,30 @@ def test_run_with_faults_records_them(ros_env, ros_domain_id, tmp_path) -> None:
     phase0 = np.deg2rad(load_config().disk1.phase_deg)
     assert {g.faults.unbalances[0].phase_rad for g in truths if g.t_s < 0.3} == {phase0}
     assert {g.faults.unbalances[0].phase_rad for g in truths if g.t_s > 0.3} == {np.deg2rad(90.0)}
+
+
+def test_up_with_faults_and_cmd_fault(ros_env, ros_domain_id, tmp_path) -> None:
+    """``rotor-rig up --faults`` starts the simulator on the schedule and records it with the machine;
+    ``cmd fault`` against it adds an entry, which the bag's /rig/fault_schedule holds."""
+    d = ["--domain-id", str(ros_domain_id)]
+    rig_dir = tmp_path / "rig"
+    log = tmp_path / "up.log"
+    with log.open("w") as f:
+        up = subprocess.Popen([sys.executable, "-m", "rotor_rig", "up", "--record", str(rig_dir), "--faults",
+                               START_FAULTS, *d], env=ros_env, stdout=f, stderr=subprocess.STDOUT)
+    try:
+        wait_for_line(log, "rig up on ROS_DOMAIN_ID", up, 120.0)
+        res = _rotor_rig(ros_env, "cmd", "fault", "disk1.eccentricity=0.8e-3", "--ramp", "0.5", *d,
+                         "--timeout", "60")
+        assert res.returncode == 0 and "fault accepted" in res.stdout and "over 0.5 s" in res.stdout, res
+    finally:
+        code = stop(up, 30.0)
+    assert code == 130, log.read_text()[-3000:]
+    from rotor_rig.bag.rig import read_machine
+    from rotor_rig.recording import read_recording
+
+    assert parse_faults(read_machine(rig_dir)["faults"]) == parse_faults(START_FAULTS)
+    schedule = read_recording(rig_dir).fault_schedule
+    assert sorted(e.key for e in schedule.entries) == ["disk1.eccentricity", "stator.offset_x"]
+    (live,) = [e for e in schedule.entries if e.key == "disk1.eccentricity"]
+    assert (live.value, live.ramp_s) == (0.8e-3, 0.5)
