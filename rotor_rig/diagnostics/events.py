@@ -9,9 +9,13 @@ from typing import Literal
 __all__ = ["CONDITIONS", "Condition", "Event", "Features", "Latch", "PlaneFeatures", "ProbeFeatures"]
 
 Condition = Literal["rub", "subharmonic", "oil_whirl", "resonance", "alert", "danger", "chaos",
-                    "sensor_fault"]
+                    "unbalance_change", "preload", "crack", "sensor_fault"]
 CONDITIONS: tuple[str, ...] = ("rub", "subharmonic", "oil_whirl", "resonance", "alert", "danger", "chaos",
-                               "sensor_fault")
+                               "unbalance_change", "preload", "crack", "sensor_fault")
+"""Every condition the monitor reports. ``subharmonic`` is a fractional line locked to the keyphasor (rub's
+½X, ⅓X, ...), ``oil_whirl`` a forward line at 0.38–0.49X that keeps its order as the speed changes; the
+machine conditions ``unbalance_change``, ``preload`` and ``crack`` are judged over every plane at once
+(`rotor_rig.diagnostics.machine.MachineRevolution`)."""
 
 
 @dataclass(frozen=True)
@@ -23,7 +27,8 @@ class Event:
     condition : str
         One of `CONDITIONS`.
     probe : str
-        Where: a plane (``"disk2"``), a channel (``"disk2_x"``), ``"keyphasor"``, ``"speed"`` or ``"blocks"``.
+        Where: a plane (``"disk2"``), a channel (``"disk2_x"``), ``"keyphasor"``, ``"speed"``, ``"blocks"``,
+        or ``"machine"`` for a condition judged over every plane at once (unbalance change, preload, crack).
     onset_s : float
         Time the condition began (s, the data's clock): the start of the first revolution that showed it
         (for a spectrum-based condition, of the last revolution of the first window that showed it; for a
@@ -35,7 +40,8 @@ class Event:
     revolution : int
         Index of the revolution at the onset (keyphasor count, 0 = the first pulse seen), −1 if none.
     value : float or None
-        The key figure: rub score, line amplitude (m), critical speed (rpm), peak-to-peak (m), ...
+        The key figure: rub score, line amplitude (m), critical speed (rpm), peak-to-peak (m), the size of an
+        unbalance change's 1X step (m), a preload's centerline shift (m), a crack's 2X change (m), ...
     detail : str
         A short human-readable reason.
     """

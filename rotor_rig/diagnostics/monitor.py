@@ -11,7 +11,11 @@ The engine does what every condition needs: it buffers the samples, cuts the rev
 plane's orbit, keeps its spectrum window (`window`, every ``spectrum_every`` revolutions over the last
 ``spectrum_revs``) and grades the conditions (`Monitor.status`). Each plane's good revolutions then go to its
 detectors (`detectors`): fractional lines and oil whirl, rub, alert / danger levels, resonance on speed
-sweeps, chaos at steady speed.
+sweeps, chaos at steady speed. A revolution in which every plane was analysed then goes, as one
+`rotor_rig.diagnostics.machine.MachineRevolution`, to the machine detectors (given the machine's design
+data, `MonitorConfig.design`): unbalance change, preload, crack. A machine condition that changes the
+machine's state (an unbalance change, a preload, a crack) makes the other machine detectors and every
+plane's rub indicator take their reference again, so one change is not read as another.
 """
 
 from __future__ import annotations
@@ -28,17 +32,23 @@ import numpy as np
 
 from ..probes import ProbeBlock, probe_planes, reading_m
 from ..signal.revolutions import RevolutionSpan, SampleBuffer, cut_revolution, first_sample_at_or_after
+from .design import DesignData
 from .detectors import (
     ChaosDetector,
+    CrackDetector,
     Detector,
     LevelsDetector,
+    MachineDetector,
     PlaneRevolution,
+    PreloadDetector,
     ResonanceDetector,
     RubDetector,
     SubharmonicDetector,
+    UnbalanceChangeDetector,
 )
 from .events import Event, Features, PlaneFeatures, ProbeFeatures
 from .levels import Levels, default_levels
+from .machine import MachineRevolution, MachineSettings, flattening, vector_noise
 from .order_tracking import RevolutionFit, centerline, fit_revolution
 from .rub import RubSettings, ellipse_semi_major
 from .sensor_faults import MIN_SPEED_RPM, block_gap, keyphasor_interval_fault, nonfinite_channels, speed_fault
@@ -49,10 +59,15 @@ __all__ = ["Monitor", "MonitorConfig"]
 
 SEVERITY: Mapping[str, str] = MappingProxyType({
     "rub": "ERROR", "danger": "ERROR", "alert": "WARN", "subharmonic": "WARN", "oil_whirl": "WARN",
-    "chaos": "WARN", "resonance": "WARN", "sensor_fault": "WARN"})
+    "chaos": "WARN", "resonance": "WARN", "sensor_fault": "WARN", "unbalance_change": "WARN",
+    "preload": "WARN", "crack": "ERROR"})
 """Level of each condition while it is active in `Monitor.status` (diagnostic_msgs levels)."""
 STATUS_ORDER = ("rub", "alert", "danger", "subharmonic", "oil_whirl", "chaos", "resonance", "sensor_fault")
 """The order of the conditions of a plane in `Monitor.status`."""
+MACHINE_STATUS_ORDER = ("unbalance_change", "preload", "crack")
+"""The order of the machine conditions (entry ``"machine"`` of `Monitor.status`)."""
+STATE_CHANGES = ("unbalance_change", "preload", "crack")
+"""Machine conditions after whose raising the other detectors take their reference again."""
 
 
 @dataclass(frozen=True)
@@ -99,6 +114,11 @@ class MonitorConfig:
         Revolutions between resonance searches on a sweep.
     history : int
         Features kept in `Monitor.features`.
+    design : DesignData or None
+        The machine's design data (bearing clearance and nodes, nominal rub gap, critical speeds); None:
+        no machine conditions.
+    machine : MachineSettings
+        Thresholds of the machine conditions.
     """
 
     levels: Mapping[str, Levels] = field(default_factory=dict)
@@ -126,11 +146,14 @@ class MonitorConfig:
     max_gap_s: float = 10.0
     resonance_every: int = 8
     history: int = 100_000
+    design: DesignData | None = None
+    machine: MachineSettings = field(default_factory=MachineSettings)
 
     @staticmethod
     def from_rig(cfg: Any = None, **kw: Any) -> MonitorConfig:
-        """Defaults for the rig of a `RigConfig` (default: the shipped preset): levels from its clearances
-        and the stator gap at the rub plane; ``kw`` overrides any field."""
+        """Defaults for the rig of a `RigConfig` (default: the shipped preset): levels from its clearances,
+        the stator gap at the rub plane and its design data (`DesignData.from_config`: never its fault
+        parameters); ``kw`` overrides any field."""
         if cfg is None:
             from ..config import load_config
 
@@ -138,7 +161,7 @@ class MonitorConfig:
         gaps = {}
         if cfg.rub.enabled:
             gaps["disk2" if cfg.rub.node == cfg.disk2.node else "disk1"] = float(cfg.rub.clearance)
-        base = {"levels": default_levels(cfg), "rub_gaps": gaps}
+        base = {"levels": default_levels(cfg), "rub_gaps": gaps, "design": DesignData.from_config(cfg)}
         base.update(kw)
         return MonitorConfig(**base)
 
@@ -155,11 +178,25 @@ def plane_detectors(name: str, mc: MonitorConfig) -> tuple[Detector, ...]:
                           speed_tol=mc.chaos_speed_tol, settling=mc.chaos_settling))
 
 
+def machine_detectors(mc: MonitorConfig) -> tuple[MachineDetector, ...]:
+    """The machine detectors, in the order they see each revolution; none without design data."""
+    if mc.design is None:
+        return ()
+    c = mc.design.bearing_clearance_m
+    return (UnbalanceChangeDetector(mc.machine, c), PreloadDetector(mc.machine, c),
+            CrackDetector(mc.machine, mc.design))
+
+
+RUB_ALONE = ("radius", "nonsync", "fractional", "reverse")
+"""The rub signatures that no other machine condition gives (`rotor_rig.diagnostics.rub`)."""
+
+
 class _Plane:
     """Per-plane state: the run of good revolutions, the spectrum window, the detectors."""
 
     def __init__(self, name: str, ix: int, iy: int, mc: MonitorConfig) -> None:
         self.name, self.ix, self.iy = name, ix, iy
+        self.centerline, self.flattening = 0j, 0.0  # of the latest good revolution
         self.grids: deque[np.ndarray] = deque(maxlen=mc.spectrum_revs)
         self.count = 0  # consecutive good revolutions
         self.window: SpectrumWindow | None = None
@@ -208,6 +245,11 @@ class Monitor:
         self._speed_t: list[float] = []
         self._speed_v: list[float] = []
         self._planes: dict[str, _Plane] = {}
+        self._machine = machine_detectors(self.config)
+        self._machine_owner = {c: d for d in self._machine for c in d.conditions}
+        design = self.config.design
+        self._bearing_nodes = set(design.bearing_nodes) if design is not None else set()
+        self._plane_nodes: dict[str, int] = {}
         self._t_first = 0.0
         self._started = False
 
@@ -292,6 +334,13 @@ class Monitor:
                 else:
                     active, values = p.owner[cond].active(cond), dict(p.owner[cond].values[cond])
                 out[name][cond] = {"level": SEVERITY[cond] if active else "OK", "values": values}
+        if self._machine:
+            out["machine"] = {}
+            for cond in MACHINE_STATUS_ORDER:
+                d = self._machine_owner[cond]
+                active = d.active(cond)
+                out["machine"][cond] = {"level": SEVERITY[cond] if active else "OK",
+                                        "values": dict(d.values[cond])}
         for src in ("keyphasor", "speed", "blocks"):
             active = ("sensor_fault", src) in self._open
             out[src] = {"sensor_fault": {"level": "WARN" if active else "OK", "values": {}}}
@@ -305,6 +354,7 @@ class Monitor:
         self._samples = SampleBuffer(len(block.names), self._fs, max(4 * block.n_samples, int(2 * self._fs)))
         for plane, ix, iy in probe_planes(block.names):
             self._planes[plane] = _Plane(plane, ix, iy, self.config)
+            self._plane_nodes[plane] = int(block.nodes[ix]) if len(block.nodes) > ix else -1
 
     def _record(self, event: Event) -> None:
         """Log an event a detector or a sensor check raised (``clear_s`` None), cleared or reported whole."""
@@ -417,6 +467,7 @@ class Monitor:
         if why is not None or slow is not None:
             for p in self._planes.values():
                 p.reset()
+            self._reset_machine()
             return None
         self._clear_fault("keyphasor", t_open)
         self._good_interval[rev] = period
@@ -426,6 +477,7 @@ class Monitor:
             for p in self._planes.values():
                 self._raise_fault(p.name, t_open, "no samples for the revolution", rev)
                 p.reset()
+            self._reset_machine()
             return None
         self._started = True
         t_prev = self._kp[i - 1] if i >= 1 and (rev - 1) in self._good_interval else None
@@ -453,6 +505,11 @@ class Monitor:
             planes[p.name] = self._plane(p, fit.rows(p.ix, p.iy), x[pair], cut.inner[pair], phase, rpm,
                                          t_open, rev)
             lines[p.name] = () if p.window is None else p.window.lines
+        if len(planes) == len(self._planes):
+            noise = vector_noise(fit.residual_rms, cut.inner.shape[1])
+            self._machine_revolution(fit, noise, rpm, t_open, rev)
+        else:
+            self._reset_machine()
         return Features(revolution=rev, t_start_s=t_open, t_end_s=t_close, speed_rpm=rpm,
                         probes=MappingProxyType(probes), planes=MappingProxyType(planes),
                         lines=MappingProxyType(lines))
@@ -469,6 +526,7 @@ class Monitor:
         r_c = float(np.sqrt(np.max((ox - cx) ** 2 + (oy - cy) ** 2)))
         vx, vy = orbit_xy(fit.vector[0, 0], fit.vector[1, 0], ax, ay)
         semi = ellipse_semi_major(complex(vx), complex(vy))
+        p.centerline, p.flattening = complex(cx, cy), flattening(complex(vx), complex(vy))
         grid_phase = 2 * np.pi * np.arange(mc.points_per_rev + 1) / mc.points_per_rev
         grid = np.vstack([np.interp(grid_phase, phase, x[0]), np.interp(grid_phase, phase, x[1])])
         p.grids.append(grid)
@@ -488,3 +546,40 @@ class Monitor:
             for event in detector.update(revolution):
                 self._record(event)
         return PlaneFeatures(centerline_x=cx, centerline_y=cy, max_radius=max_r, rub_score=p.rub.score)
+
+    def _machine_revolution(self, fit: RevolutionFit, noise: np.ndarray, rpm: float, t_open: float,
+                            rev: int) -> None:
+        """Run the machine detectors on a revolution in which every plane was analysed."""
+        if not self._machine:
+            return
+        planes = list(self._planes.values())
+        chans = [c for p in planes for c in (p.ix, p.iy)]
+        evidence = [max(p.rub.values["rub"].get(k, 0.0) for k in RUB_ALONE) for p in planes]
+        mr = MachineRevolution(
+            revolution=rev, t_open_s=t_open, speed_rpm=rpm, probes=tuple(self._names[c] for c in chans),
+            v1=fit.vector[chans, 0].copy(), v2=fit.vector[chans, 1].copy(), noise=noise[chans].copy(),
+            planes=tuple(p.name for p in planes),
+            bearing=np.array([self._plane_nodes.get(p.name) in self._bearing_nodes for p in planes]),
+            axial_m=np.array([self.config.design.axial_m(self._plane_nodes.get(p.name, 1)) for p in planes]),
+            centerline=np.array([p.centerline for p in planes]),
+            flattening=np.array([p.flattening for p in planes]),
+            amp_2x=np.array([max(fit.amp[p.ix, 1], fit.amp[p.iy, 1]) for p in planes]),
+            rub_evidence=float(max(evidence)), rub_active=any(p.rub.latch.active for p in planes))
+        for detector in self._machine:
+            for event in detector.update(mr):
+                self._record(event)
+                if event.condition in STATE_CHANGES and (event.clear_s is None
+                                                         or event.condition == "unbalance_change"):
+                    self._rebaseline(detector)
+
+    def _rebaseline(self, source: MachineDetector) -> None:
+        """A machine condition changed the state: the others, and every rub indicator, start again."""
+        for d in self._machine:
+            if d is not source:
+                d.rebaseline()
+        for p in self._planes.values():
+            p.rub.rebaseline()
+
+    def _reset_machine(self) -> None:
+        for d in self._machine:
+            d.reset()

@@ -2,8 +2,10 @@
 
 The monitor (`rotor_rig.diagnostics.monitor`) slices the revolutions, fits them and handles the sensor
 faults; for each good revolution of each X/Y plane it hands a `PlaneRevolution` to that plane's detectors
-(`subharmonic`, `rub`, `levels`, `resonance`, `chaos`), in that order. A detector keeps its own alarm
-latches and history, and returns the events its conditions raised or cleared on that revolution.
+(`subharmonic`, `rub`, `levels`, `resonance`, `chaos`), in that order; then, when every plane was analysed,
+one `MachineRevolution` of them all to the machine detectors (`unbalance`, `preload`, `crack`). A detector
+keeps its own alarm latches and history, and returns the events its conditions raised or cleared on that
+revolution.
 """
 
 from __future__ import annotations
@@ -14,10 +16,11 @@ from typing import Protocol
 import numpy as np
 
 from ..events import Event
+from ..machine import MachineRevolution
 from ..order_tracking import RevolutionFit
 from ..window import SpectrumWindow
 
-__all__ = ["Detector", "PlaneRevolution", "latch_events"]
+__all__ = ["Detector", "MachineDetector", "PlaneRevolution", "latch_events"]
 
 
 @dataclass(frozen=True)
@@ -97,3 +100,33 @@ def latch_events(pair: tuple[Event | None, Event | None]) -> list[Event]:
     """The events of a `Latch.update` result: the one raised, the one cleared, or none."""
     raised, cleared = pair
     return [raised] if raised is not None else [cleared] if cleared is not None else []
+
+
+class MachineDetector(Protocol):
+    """The interface of a detector of the whole machine: it sees every plane of a revolution at once
+    (`rotor_rig.diagnostics.machine.MachineRevolution`).
+
+    Attributes
+    ----------
+    conditions : tuple of str
+    values : dict
+        Per condition, its latest figures.
+    """
+
+    conditions: tuple[str, ...]
+    values: dict[str, dict[str, float]]
+
+    def update(self, revolution: MachineRevolution) -> list[Event]:
+        """Analyse one revolution of every plane; return the events raised or cleared on it."""
+        ...
+
+    def reset(self) -> None:
+        """The run of revolutions with every plane analysed broke: forget what needs continuity."""
+        ...
+
+    def rebaseline(self) -> None:
+        """Another machine condition changed the machine's state: take the reference again."""
+        ...
+
+    def active(self, condition: str) -> bool:
+        ...

@@ -1,0 +1,101 @@
+"""Unbalance change (blade loss, a deposit shed, a balancing weight): a step of the 1X vector at every probe
+at once, at steady speed (MODEL.md §16.4).
+
+An unbalance change is a change of the 1X forcing alone, so in a linear machine every probe's 1X vector
+jumps by the receptance times the change, within the revolution of the step (plus a transient of a few
+revolutions). The test at each revolution compares the mean 1X vector of the `step_after` latest
+revolutions with the mean of the `step_before` revolutions that end `step_gap` revolutions before them:
+
+* the speed is steady over the whole window;
+* at EVERY probe the difference exceeds its threshold (`rotor_rig.diagnostics.machine.change_threshold`:
+  `step_rel` of the vector before, `noise_k` noise deviations, `step_floor_m`);
+* within each of the two windows the vector moves by at most `step_drift` of the step (a step, not the slow
+  change of a growing crack or a wearing seal);
+* no journal centerline moves by `preload_off` of the bearing clearance (that is a radial load, the
+  ``preload`` condition) and no plane shows rub evidence (a rub changes 1X as well).
+
+The event is reported whole, dated at the first revolution after the "before" window (the step lies in
+it) and cleared at the revolution that decided it; ``value`` is the size of the step, the largest 1X
+vector change over the probes (m). The window then starts again after the step.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+
+import numpy as np
+
+from ..events import Event
+from ..machine import MachineRevolution, MachineSettings, change_threshold, is_steady, mean, rms
+
+__all__ = ["UnbalanceChangeDetector"]
+
+
+class UnbalanceChangeDetector:
+    """Condition ``unbalance_change`` of the machine (probe ``"machine"``).
+
+    Parameters
+    ----------
+    settings : MachineSettings
+    bearing_clearance_m : float
+        Radial clearance of the journal bearings (m): the scale of a journal's centerline shift.
+    """
+
+    conditions = ("unbalance_change",)
+
+    def __init__(self, settings: MachineSettings, bearing_clearance_m: float) -> None:
+        self.s, self.clearance = settings, float(bearing_clearance_m)
+        n = settings.step_before + settings.step_gap + settings.step_after
+        self.window: deque[MachineRevolution] = deque(maxlen=n)
+        self.values: dict[str, dict[str, float]] = {"unbalance_change": {}}
+        self.steps = 0
+
+    def update(self, revolution: MachineRevolution) -> list[Event]:
+        s, w = self.s, self.window
+        w.append(revolution)
+        if len(w) < w.maxlen or not is_steady(w, s.speed_tol):
+            return []
+        revs = list(w)
+        before, after = revs[:s.step_before], revs[-s.step_after:]
+        if max(r.rub_evidence for r in revs) >= s.rub_evidence or any(r.rub_active for r in revs):
+            return []
+        v_b, v_a = mean(before, "v1"), mean(after, "v1")
+        step = np.abs(v_a - v_b)
+        thr = change_threshold(v_b, rms(before, "noise"), len(before), rms(after, "noise"), len(after),
+                               rel=s.step_rel, k=s.noise_k, floor=s.step_floor_m)
+        self.values["unbalance_change"] = {"smallest_step_over_threshold": float(np.min(step / thr))}
+        if not np.all(step >= thr):
+            return []
+        h_b, h_a = len(before) // 2, len(after) // 2
+        drift_b = np.abs(mean(before[h_b:], "v1") - mean(before[:h_b], "v1"))
+        drift_a = np.abs(mean(after[h_a:], "v1") - mean(after[:h_a], "v1"))
+        if np.any(drift_b > s.step_drift * step) or np.any(drift_a > s.step_drift * step):
+            return []
+        bearing = revolution.bearing
+        if np.any(bearing):
+            shift = np.abs(mean(after, "centerline") - mean(before, "centerline"))[bearing]
+            if np.max(shift) >= s.preload_off * self.clearance:
+                return []
+        first = revs[s.step_before]
+        k = int(np.argmax(step))
+        rel = step / np.maximum(np.abs(v_b), 1e-12)
+        event = Event(condition="unbalance_change", probe="machine", onset_s=first.t_open_s,
+                      clear_s=revolution.t_open_s, revolution=first.revolution, value=float(step[k]),
+                      detail=f"1X step at every probe: largest {step[k] * 1e6:.1f} um at "
+                             f"{revolution.probes[k]}, smallest {100 * float(np.min(rel)):.0f} % of the 1X "
+                             "before")
+        self.values["unbalance_change"] = {"step_m": float(step[k]), "smallest_rel": float(np.min(rel))}
+        self.steps += 1
+        w.clear()
+        return [event]
+
+    def reset(self) -> None:
+        """The window must hold consecutive revolutions: start it over."""
+        self.window.clear()
+
+    def rebaseline(self) -> None:
+        """A preload or a crack changed the 1X too: the window before it no longer describes the machine."""
+        self.window.clear()
+
+    def active(self, condition: str) -> bool:
+        return False
