@@ -98,8 +98,10 @@ def test_up_and_cmd(ros_env, ros_domain_id, tmp_path) -> None:
         wait_for_line(log, "rig up on ROS_DOMAIN_ID", up, 60.0)
         res = _run(ros_env, "cmd", "goto", "--to", "2500", *d)
         assert res.returncode == 0 and "accepted" in res.stdout, res
+        sent = [res]
         res = _run(ros_env, "cmd", "goto", "--to", "99999", *d)
         assert res.returncode == 2 and "target_rpm" in res.stderr, res
+        sent.append(res)
         res = _run(ros_env, "cmd", "pause", *d)
         assert res.returncode == 0, res
         res = _run(ros_env, "cmd", "step", "3", *d)
@@ -112,7 +114,9 @@ def test_up_and_cmd(ros_env, ros_domain_id, tmp_path) -> None:
     msgs = _read_bag(tmp_path / "rig" / "bag")
     assert any(m.accepted and m.setpoint_rpm >= 0 for m in msgs["/rig/speed_status"])
     assert any(not m.accepted and "target_rpm" in m.reason for m in msgs["/rig/speed_status"])
-    assert {m.command for m in msgs["/rig/speed_command"]} == {"goto"}
+    # When a command is missing, what the commands said (a subscriber that never acknowledged) tells why.
+    assert {m.command for m in msgs.get("/rig/speed_command", [])} == {"goto"}, \
+        ([r.stderr for r in sent], sorted(msgs), log.read_text()[-2000:])
 
 
 def test_cmd_without_a_rig_times_out(ros_env, ros_domain_id) -> None:
