@@ -200,15 +200,22 @@ def main(argv: list[str] | None = None) -> int:
                     help="ROS_DOMAIN_ID of the rig (default: a free one of 1..101, claimed as the tests do)")
     ap.add_argument("--quick", action="store_true", help="2 minutes")
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--keep", type=Path, default=None, metavar="DIR",
+                    help="run in DIR (new or empty) and keep the recording there, to look at afterwards")
     args = ap.parse_args(argv)
     if args.quick:
         args.minutes = 2.0
     if not (args.minutes > 0 and args.sample_s > 0):
         print("bench soak: --minutes and --sample-s must be > 0", file=sys.stderr)
         return 2
+    if args.keep is not None and args.keep.exists() and any(args.keep.iterdir()):
+        print(f"bench soak: --keep {args.keep}: a new or empty directory", file=sys.stderr)
+        return 2
     base = library_cpu_per_sim_s()
     with tempfile.TemporaryDirectory(prefix="soak_bench_") as tmp, claimed_domain(args.domain_id) as domain:
-        out = soak(args.minutes, args.sample_s, domain, Path(tmp))
+        where = Path(tmp) if args.keep is None else args.keep
+        where.mkdir(parents=True, exist_ok=True)
+        out = soak(args.minutes, args.sample_s, domain, where)
     rig_cpu = sum(n["cpu_load"] for k, n in out["nodes"].items() if k != "supervisor")
     out.update(speed_rpm=SPEED_RPM, library_cpu_per_sim_s=base, rig_cpu_per_sim_s=rig_cpu,
                ratio_vs_library=rig_cpu / base if base > 0 else None)
