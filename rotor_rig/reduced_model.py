@@ -10,6 +10,7 @@ coordinates (x_s, y_s) last. Torsional part: the lowest ``torsion.modes`` modes 
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -18,6 +19,7 @@ import scipy.linalg as sla
 from .arrays import readonly
 from .fe.assembly import THX, THY, THZ, X, Y, dof
 from .fe.shaft import IX
+from .linear import solve_with_prescribed
 from .model import RotorModel, shaft_element_stiffness
 from .reduction import craig_bampton
 
@@ -50,6 +52,10 @@ class ReducedModel:
     crack_stiffness : numpy.ndarray
         (3, 8, 8) [K0, Kc, Ks]: the element's bending stiffness in the plane of a crack normal at angle θ
         from +x is K0 + cos 2θ Kc + sin 2θ Ks (MODEL.md §16.6); zeros without a crack.
+    crack_open_angle_rad : float
+        Direction (from +x towards +y) of the tension side of the cracked element's static bending under
+        gravity: a crack whose normal points there is fully open (−π/2 where the element sags, +π/2 where
+        it hogs, as next to an overhung disk); −π/2 without a crack or gravity.
     """
 
     model: RotorModel
@@ -65,6 +71,7 @@ class ReducedModel:
     torsion_mode_hz: np.ndarray
     crack_index: np.ndarray
     crack_stiffness: np.ndarray
+    crack_open_angle_rad: float = -0.5 * np.pi
 
     @property
     def n(self) -> int:
@@ -158,6 +165,7 @@ def reduce_model(model: RotorModel, cutoff_hz: float | None = None, torsion_mode
         torsion_mode_hz=readonly(tors_hz),
         crack_index=readonly(crack_index),
         crack_stiffness=readonly(crack_plane_stiffness(model) if len(crack_full) else np.zeros((3, 8, 8))),
+        crack_open_angle_rad=crack_open_angle(model) if len(crack_full) else -0.5 * np.pi,
     )
 
 
@@ -189,6 +197,29 @@ def crack_plane_stiffness(model: RotorModel) -> np.ndarray:
     B = Ls.T @ Kb @ Ls
     C = Lc.T @ Kb @ Ls + Ls.T @ Kb @ Lc
     return np.stack([(A + B) / 2, (A - B) / 2, C / 2])
+
+
+def crack_open_angle(model: RotorModel) -> float:
+    """Direction of the tension side of the cracked element's static bending under gravity (rad).
+
+    The shaft pinned at its bearing nodes carries its weight (the journals' own positions only add a rigid
+    motion, no bending). The element's curvature vector is κ = (x'', y'') with x' = θy and y' = −θx
+    (fe/shaft.py), here the change of slope over the element; the fibres on the side −κ are stretched, so a
+    crack opens when its normal points there (Mayes & Davies 1984; MODEL.md §16.6). Without gravity there is
+    no static bending: the gravity direction −π/2 is returned.
+    """
+    e = model.config.crack.element
+    lat = model.lateral
+    pos = {g: i for i, g in enumerate(lat)}
+    pinned = {pos[dof(nd, k)]: 0.0 for nd in model.bearing_nodes for k in (X, Y)}
+    u = np.zeros(model.n_dof)
+    u[lat] = solve_with_prescribed(model.K[np.ix_(lat, lat)], model.f_gravity[lat], pinned)
+    length = model.config.shaft.element_length
+    kx = (u[dof(e + 1, THY)] - u[dof(e, THY)]) / length
+    ky = -(u[dof(e + 1, THX)] - u[dof(e, THX)]) / length
+    if math.hypot(kx, ky) == 0.0:
+        return -0.5 * math.pi
+    return math.atan2(-ky, -kx)
 
 
 def rub_torque_input(reduced: ReducedModel) -> np.ndarray:

@@ -42,7 +42,7 @@ FP_DIVERGENCE_EPS = 22
 FP_H_MIN = 23
 FP_STATOR_X0, FP_STATOR_Y0, FP_STATOR_FLEX, FP_STATOR_K = 24, 25, 26, 27  # MODEL.md §16.1, §16.2
 FP_PRELOAD = 28  # 28..31: (Fx, Fy) on journal 1, then journal 2 (N), MODEL.md §16.5
-FP_CRACK_ON, FP_CRACK_LOSS, FP_CRACK_GAMMA, FP_CRACK_SAG = 32, 33, 34, 35  # MODEL.md §16.6
+FP_CRACK_ON, FP_CRACK_LOSS, FP_CRACK_GAMMA, FP_CRACK_OPEN = 32, 33, 34, 35  # MODEL.md §16.6
 FP_SIZE = 36
 N_FORCES = 8  # components of F_b
 
@@ -182,13 +182,14 @@ def boundary_forces(qb, vb, omega, fp, out):
 def crack_matrix(phi, CK, fp, S, dS, with_derivative):
     """S = β f K_ξ of the open crack at shaft phase φ (and dS/dφ), MODEL.md §16.6.
 
-    The crack normal ξ sits at θ = φ + γ; breathing opens it by f = (1 + cos(θ − θ_sag))/2 (Mayes & Davies),
-    θ_sag the direction of the static (gravity) deflection; K_ξ = K0 + cos 2θ Kc + sin 2θ Ks.
+    The crack normal ξ sits at θ = φ + γ; breathing opens it by f = (1 + cos(θ − θ_open))/2 (Mayes & Davies),
+    θ_open the tension side of the element's static bending (`ReducedModel.crack_open_angle_rad`);
+    K_ξ = K0 + cos 2θ Kc + sin 2θ Ks.
     """
     th = phi + fp[FP_CRACK_GAMMA]
     c2 = np.cos(2.0 * th)
     s2 = np.sin(2.0 * th)
-    psi = th - fp[FP_CRACK_SAG]
+    psi = th - fp[FP_CRACK_OPEN]
     beta = fp[FP_CRACK_LOSS]
     f = 0.5 * (1.0 + np.cos(psi))
     df = -0.5 * np.sin(psi)

@@ -37,9 +37,6 @@ COLLAPSE_STEPS_PER_REV = 20000.0
 COLLAPSE_WINDOW = 1000
 COLLAPSE_PIECE_S = 0.01
 STATUS_STEP_COLLAPSED = 100  # set in counters[IS_STATUS] by the Simulator, never by the kernel
-# The direction of the static deflection a crack breathes against (MODEL.md §16.6): gravity acts along -y,
-# and an isotropic shaft sags along it whatever the journals' attitude.
-CRACK_SAG_ANGLE_RAD = -0.5 * np.pi
 
 
 @dataclass(frozen=True)
@@ -284,7 +281,7 @@ class Simulator:
         fp[kn.FP_CRACK_ON] = 1.0 if red.has_crack else 0.0
         fp[kn.FP_CRACK_LOSS] = params.crack_loss
         fp[kn.FP_CRACK_GAMMA] = np.deg2rad(cfg.crack.angle_deg)
-        fp[kn.FP_CRACK_SAG] = CRACK_SAG_ANGLE_RAD
+        fp[kn.FP_CRACK_OPEN] = red.crack_open_angle_rad
         fp[kn.FP_RTOL] = self.rtol
         fp[kn.FP_STEPS_PER_REV] = self._steps_per_rev_min
         fp[kn.FP_DIVERGENCE_EPS] = red.model.config.solver.divergence_eps

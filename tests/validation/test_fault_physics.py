@@ -489,10 +489,7 @@ def gravity_moment_shear(model: RotorModel):
 
 @pytest.mark.parametrize(("element", "node"), [
     (8, 8),  # mid-span, sagging: tension at the bottom
-    pytest.param(13, 14, marks=pytest.mark.xfail(strict=True, reason=(
-        "the simulator opens every crack when its normal points down (CRACK_SAG_ANGLE_RAD = -pi/2, the "
-        "direction of the gravity deflection); element 13, between bearing 2 and the overhung Disk 2, is "
-        "hogging under gravity (tension at the top), so its crack opens when the normal points up"))),
+    (13, 14),  # between bearing 2 and the overhung Disk 2, hogging: tension at the top
 ])
 def test_breathing_crack_under_gravity_quasi_static(element: int, node: int) -> None:
     """At 30 rpm on rigid supports a crack (β = 0.3) breathes slowly under gravity. It is open when its normal
