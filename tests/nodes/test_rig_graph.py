@@ -144,6 +144,16 @@ def test_rig_follows_commands_records_and_matches_the_offline_simulation(ros_env
         spin_until(node, lambda: speeds[-1].speed_rpm <= 3400.0 + 1e-9, 10.0, "the goto to 3400 rpm", procs)
         assert contiguous([m.first_sample_index for m in blocks])
         codes = [stop(p) for p in procs[1:]]
+        # Blocks the simulator sent just before it stopped may still be on their way to this node: take
+        # them all (none for a second) before comparing with the bag, else the bag holds one more.
+        seen = [len(blocks), time.monotonic()]
+
+        def drained() -> bool:
+            if len(blocks) != seen[0]:
+                seen[:] = [len(blocks), time.monotonic()]
+            return time.monotonic() - seen[1] >= 1.0
+
+        spin_until(node, drained, 30.0, "the last blocks to arrive", procs[:1])
         # The recorder may lag on a loaded host: it has every block once its bag holds as many as we saw.
         spin_until(node, lambda: _bag_count(bag_dir, topics.PROBES.name) >= len(blocks), 30.0,
                    "the recorder to catch up", procs[:1])
