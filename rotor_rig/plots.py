@@ -271,6 +271,23 @@ def _draw_spectrum(ax: Axes, result: SimulationResult) -> None:
     plot_spectrum(ax, *spec, lines=lines)
 
 
+def _stator_over_time(result: SimulationResult, n_max: int = 4000
+                      ) -> tuple[int, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Every ``step``-th sample time of the whole recorded run (at most about ``n_max``), and the rub gap
+    and stator (rest) centre in force at each, as the run's fault schedule sets them (a gap closure, an
+    offset that moves)."""
+    step = max(1, len(result.t_s) // n_max)
+    t = result.t_s[::step]
+    cfg, faults = result.config, result.faults
+    keys = ("rub.clearance", "stator.offset_x", "stator.offset_y")
+    base = (cfg.rub.clearance, cfg.stator.offset_x, cfg.stator.offset_y)
+    if not any(e.key in keys for e in faults.entries):
+        return step, t, *(np.full(len(t), v) for v in base)
+    values = np.array([[faults.values_at(cfg, float(ti)).get(k, b) for k, b in zip(keys, base, strict=True)]
+                       for ti in t])
+    return step, t, values[:, 0], values[:, 1], values[:, 2]
+
+
 def save_run_figures(result: SimulationResult, out_dir: str | Path) -> list[Path]:
     """Write the standard figures of a run: orbit, Poincaré section, spectrum and an overview.
 
@@ -289,8 +306,11 @@ def save_run_figures(result: SimulationResult, out_dir: str | Path) -> list[Path
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    delta = result.config.rub.clearance
-    stator = (result.config.stator.offset_x, result.config.stator.offset_y)
+    # The orbit (the last revolutions) is drawn with the gap and stator centre in force at the run's end.
+    step, t_gap, gap, cx, cy = _stator_over_time(result)
+    delta = float(gap[-1]) if len(gap) else result.config.rub.clearance
+    stator = (float(cx[-1]), float(cy[-1])) if len(gap) else (result.config.stator.offset_x,
+                                                               result.config.stator.offset_y)
     rpm = result.speed_rpm
     tail = _last_revs(result, ORBIT_REVS)
     x2, y2 = result.disk2_x_m[tail], result.disk2_y_m[tail]
@@ -321,12 +341,15 @@ def save_run_figures(result: SimulationResult, out_dir: str | Path) -> list[Path
     _draw_spectrum(axes[1, 0], result)
     axes[1, 0].set_title("spectrum of Disk 2 x")
     ax = axes[1, 1]
-    r = np.hypot(x2, y2)
-    scale, unit = _length_scale(max(float(r.max(initial=0.0)), delta))
-    ax.plot(result.t_s[tail], scale * r, color=ORBIT_COLOR, lw=0.7, label="Disk 2 radius")
-    ax.axhline(scale * delta, color=STATOR_COLOR, lw=1.0, label="stator δ")
+    t = t_gap
+    r = np.hypot(result.disk2_x_m[::step] - cx, result.disk2_y_m[::step] - cy)
+    scale, unit = _length_scale(max(float(r.max(initial=0.0)), float(gap.max(initial=delta))))
+    offset = bool(np.any(cx != 0.0) or np.any(cy != 0.0))
+    what = "Disk 2 distance from the stator centre" if offset else "Disk 2 radius"
+    ax.plot(t, scale * r, color=ORBIT_COLOR, lw=0.7, label=what)
+    ax.plot(t, scale * gap, color=STATOR_COLOR, lw=1.0, label="stator δ")
     ax.set_xlabel("t [s]")
-    ax.set_ylabel(f"radius [{unit}]")
+    ax.set_ylabel(f"{'distance' if offset else 'radius'} [{unit}]")
     ax.grid(True, lw=0.3)
     ax.legend(loc="lower right", fontsize="small")
     s = result.summary
