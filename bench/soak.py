@@ -6,11 +6,12 @@ on a private ROS domain. Every ``--sample-s`` seconds each process's resident me
 read with psutil. At the end the simulator is paused (``rotor-rig cmd pause``), the rig stopped with Ctrl-C
 (SIGINT) and the bag read back.
 
-Figures, per node: RSS after the first minute and at the end, growth between the two (the requirement is
-<= 5 %: the first minute holds the imports, the numba cache and the buffers filling up), the peak, and the
-mean CPU load after the first minute. For the run: probe blocks in the bag against the chunks the simulator
-published (its last SimStats), gaps between blocks, whether the bag is complete (its ``metadata.yaml`` counts
-equal the messages read back), late chunks and the host's own stalls (the stall probe of ``bench rig``).
+Figures, per node: RSS after the first minute and at the end (each the median of a minute of samples: a single
+sample catches buffers at an arbitrary point of their cycle), growth between the two (the requirement is <= 5
+%: the first minute holds the imports, the numba cache and the buffers filling up), the peak, and the mean CPU
+load after the first minute. For the run: probe blocks in the bag against the chunks the simulator published
+(its last SimStats), gaps between blocks, whether the bag is complete (its ``metadata.yaml`` counts equal the
+messages read back), late chunks and the host's own stalls (the stall probe of ``bench rig``).
 
 The baseline, run in this process before the rig starts, is the library alone at the same speed
 (Simulator + probe blocks): its CPU seconds per simulated second; the rig's CPU per simulated second, all
@@ -29,12 +30,15 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
+
 from bench.rig_realtime import stall_probe_result, start_stall_probe
 from bench.ros_domain import claimed_domain
 from rotor_rig.bag.reader import committed_counts
 
 SPEED_RPM = 3000.0  # `rotor-rig up`'s default start speed
 FIRST_MINUTE_S = 60.0
+WINDOW_S = 60.0  # RSS levels are medians over this long (see _node_figures)
 MAX_GROWTH = 0.05
 READY_TIMEOUT_S = 120.0
 NODE_MODULES = {"nodes.simulator_node": "rig_simulator", "nodes.speed_command_node": "rig_speed_command",
@@ -175,15 +179,26 @@ def soak(minutes: float, sample_s: float, domain: int, work: Path) -> dict:
 
 
 def _node_figures(samples: list[tuple[float, dict[str, tuple[float, float]]]]) -> dict[str, dict]:
+    """Per node: RSS after the first minute and at the end, each the median over one minute of samples.
+
+    A single sample would measure where in its cycle a buffer happens to be (the recorder's MCAP chunk
+    fills to its size, is compressed and freed, about once a second): medians over a minute measure the
+    level, and their ratio the growth.
+    """
     t_ref = min(FIRST_MINUTE_S, samples[-1][0] / 2)
+    window = min(WINDOW_S, samples[-1][0] / 4)
+    first = [s for s in samples if t_ref <= s[0] <= t_ref + window] or [samples[0]]
+    t_end = samples[-1][0]
+    last = [s for s in samples if s[0] >= t_end - window] or [samples[-1]]
     ref = min(samples, key=lambda s: abs(s[0] - t_ref))
-    t_end, end = samples[-1]
+    end = samples[-1][1]
     out = {}
     for name in end:
         if name not in ref[1]:
             continue
-        rss_ref, cpu_ref = ref[1][name]
-        rss_end, cpu_end = end[name]
+        rss_ref = float(np.median([s[name][0] for _, s in first if name in s]))
+        rss_end = float(np.median([s[name][0] for _, s in last if name in s]))
+        cpu_ref, cpu_end = ref[1][name][1], end[name][1]
         out[name] = {"rss_first_minute_mib": rss_ref / 2**20, "rss_end_mib": rss_end / 2**20,
                      "growth": rss_end / rss_ref - 1.0,
                      "rss_peak_mib": max(s[name][0] for _, s in samples if name in s) / 2**20,

@@ -29,6 +29,9 @@ from rotor_rig.config import load_config
 from rotor_rig.errors import ConfigError
 
 SUBSCRIBER_DEPTH = 1000
+# MCAP chunk size (bytes, uncompressed): the MCAP libraries' default order (768 KiB). The open chunk and its
+# compressed copy are the recorder's largest buffers; 4 MiB chunks swung its RSS by about 8 MiB a second.
+CHUNK_SIZE = 1 << 20
 
 
 class RecorderNode(Node):
@@ -46,7 +49,7 @@ class RecorderNode(Node):
             raise ValueError(f"topics {unknown}: not rig topics; known are {sorted(known)}")
         selected = [known[n] for n in names] if names else list(topics.RECORDED)
         machine = self._machine()
-        self.writer = BagWriter(bag_dir, metadata={CONFIG_RECORD: machine},
+        self.writer = BagWriter(bag_dir, chunk_size=CHUNK_SIZE, metadata={CONFIG_RECORD: machine},
                                 custom_data={f"{CONFIG_RECORD}.{k}": v for k, v in machine.items()})
         self.count = 0
         for t in selected:
