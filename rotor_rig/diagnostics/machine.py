@@ -39,7 +39,9 @@ class MachineSettings:
         And at least this (m).
     step_drift : float
         The 1X vector may move by at most this fraction of the step within the window before the step and
-        within the window after it (a step, not a drift).
+        within the window after it (a step, not a drift) ...
+    step_jump : float
+        ... and two consecutive revolutions (the one it falls in, and the next) at least this fraction.
     reference_revs : int
         Steady revolutions that make a reference (preload, crack).
     reference_speed_tol : float
@@ -93,6 +95,7 @@ class MachineSettings:
     step_rel: float = 0.05
     step_floor_m: float = 0.2e-6
     step_drift: float = 0.3
+    step_jump: float = 0.6
     reference_revs: int = 16
     reference_speed_tol: float = 0.01
     average_revs: int = 4
@@ -101,8 +104,8 @@ class MachineSettings:
     preload_2x_rise: float = 1.25
     preload_flattening: float = 0.05
     preload_bending: float = 0.25
-    crack_2x_rel: float = 0.5
-    crack_2x_floor_m: float = 0.3e-6
+    crack_2x_rel: float = 0.4
+    crack_2x_floor_m: float = 0.2e-6
     crack_dominance: float = 5.0
     runup_low: tuple[float, float] = (0.42, 0.48)
     runup_mid: tuple[float, float] = (0.58, 0.64)

@@ -53,6 +53,10 @@ class RubSettings:
         The alarm clears below this score (hysteresis).
     n_on, n_off : int
         Revolutions to raise and to clear.
+    transient_1x : float
+        A revolution whose 1X vector differs from the previous one's by more than this fraction is part of
+        a transient (the free vibration after a step of the machine's state): until ``n_on`` steady
+        revolutions have followed, ``nonsync``, ``fractional`` and ``reverse`` count as change signatures.
     n_on_change : int
         Revolutions to raise when only the change signatures (``truncation``, ``change_1x``) make the score:
         an unbalance change or a preload changes them too, and the machine detectors need this long to
@@ -76,6 +80,7 @@ class RubSettings:
     clear_score: float = 0.9
     n_on: int = 3
     n_off: int = 10
+    transient_1x: float = 0.05
     n_on_change: int = 8
     baseline_revs: int = 16
     baseline_speed_tol: float = 0.02

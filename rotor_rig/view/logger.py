@@ -33,6 +33,7 @@ import numpy as np
 import rerun as rr
 
 from rotor_rig.diagnostics.events import Event
+from rotor_rig.diagnostics.monitor import SEVERITY
 from rotor_rig.probes import ProbeBlock
 
 from .cascade import Cascade
@@ -42,7 +43,7 @@ from .revolutions import Revolution, RevolutionTracker
 
 __all__ = ["RigViewLogger", "ViewSettings", "event_text"]
 
-ERROR_CONDITIONS = ("rub", "danger")
+ERROR_CONDITIONS = tuple(c for c, level in SEVERITY.items() if level == "ERROR")  # rub, danger, crack
 DIRECT, FILTERED = [80, 160, 255], [255, 170, 40]  # orbit colours: unfiltered blue, 1X orange
 
 

@@ -11,7 +11,13 @@ from ...classify import classify
 from ..events import Event, Latch
 from .base import PlaneRevolution, latch_events
 
-__all__ = ["ChaosDetector"]
+__all__ = ["NOISE_TOL", "ChaosDetector"]
+
+NOISE_TOL = 8.0
+"""The period test's tolerance is at least this many times the probes' noise floor (m, rms): a section
+point is one sample, so white probe noise σ scatters the distance between two points of a periodic
+section as a Rayleigh variable of scale σ√2, and the test takes the largest of the window's distances
+(about 4.4σ over 128 points; 8σ is passed once in about 10⁵ windows)."""
 
 
 class ChaosDetector:
@@ -24,7 +30,8 @@ class ChaosDetector:
     revs, every : int
         Section points per window, and the period of the test (good revolutions).
     tol_rel : float
-        Period test tolerance relative to the orbit.
+        Period test tolerance relative to the orbit (at least `NOISE_TOL` times the probes' noise floor, the
+        smallest fit residual seen).
     speed_tol : float
         The test runs only when the speed varies less than this (relative) over the window.
     settling : float
@@ -43,11 +50,13 @@ class ChaosDetector:
         self.extent: deque[float] = deque(maxlen=self.revs)
         self.latch = Latch("chaos", plane, 2, 2)
         self.values: dict[str, dict[str, float]] = {"chaos": {}}
+        self._floor = np.inf  # the quietest revolution's fit residual so far (m): the probes' noise
 
     def update(self, revolution: PlaneRevolution) -> list[Event]:
         self.points.append(revolution.section_point)
         self.speeds.append(revolution.speed_rpm)
         self.extent.append(revolution.orbit_extent)
+        self._floor = min(self._floor, float(np.max(revolution.fit.residual_rms[:2])))
         n = revolution.good_revolutions
         if n < self.revs or n % self.every:
             return []
@@ -61,8 +70,9 @@ class ChaosDetector:
             self.values["chaos"] = {"settling": 1.0}
             return []  # a decaying transient (the section converging) is neither periodic yet nor chaotic
         extent = float(np.median(self.extent))
+        tol_rel = max(self.tol_rel, NOISE_TOL * self._floor / max(extent, 1e-12))
         try:
-            res = classify(pts, tol_rel=self.tol_rel, orbit_extent=extent)
+            res = classify(pts, tol_rel=tol_rel, orbit_extent=extent)
         except ValueError:  # degenerate section (e.g. a shaft at rest): nothing to say
             return []
         chaotic = res.motion == "chaotic"

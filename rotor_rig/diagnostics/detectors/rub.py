@@ -44,6 +44,8 @@ class RubDetector:
         self._run = 0  # revolutions in a row with a score >= 1 ...
         self._run_alone = False  # ... of which one reached it on the rub-alone signatures
         self._floor = np.full(2, np.inf)  # smallest fit residual of each probe so far (m)
+        self._prev_v1: complex | None = None
+        self._steady = 0  # revolutions since the 1X last jumped (a transient)
 
     def update(self, revolution: PlaneRevolution) -> list[Event]:
         s, fit, w = self.settings, revolution.fit, revolution.window
@@ -70,8 +72,15 @@ class RubDetector:
         # baseline) is what an unbalance change or a preload gives too: it must last `n_on_change`
         # revolutions, time for the machine detectors to name such a change (which takes the baseline
         # again, `rebaseline`).
-        alone = max(sig["radius"], sig["nonsync"],
-                    (min(max(sig["fractional"], 0.0), 1.5) + min(max(sig["reverse"], 0.0), 1.5)) / 2)
+        # The non-synchronous content of a transient (the free vibration after a step of the machine's
+        # state) is no rub by itself: while the 1X is still jumping, only the orbit radius counts alone.
+        prev, self._prev_v1 = self._prev_v1, v1
+        jump = prev is not None and abs(v1 - prev) > s.transient_1x * max(abs(prev), 1e-12)
+        self._steady = 0 if jump else self._steady + 1
+        alone = sig["radius"]
+        if self._steady > s.n_on:
+            alone = max(alone, sig["nonsync"],
+                        (min(max(sig["fractional"], 0.0), 1.5) + min(max(sig["reverse"], 0.0), 1.5)) / 2)
         if score >= 1.0:
             self._run += 1
             self._run_alone = self._run_alone or alone >= 1.0
@@ -91,7 +100,8 @@ class RubDetector:
         return out
 
     def reset(self) -> None:
-        """Nothing to forget: the baseline is the machine's, not the run's."""
+        """The baseline is the machine's, not the run's; the 1X of the next revolution has no predecessor."""
+        self._prev_v1 = None
 
     def rebaseline(self) -> None:
         """Another condition (an unbalance change, a preload, a crack) changed the machine's 1X and orbit

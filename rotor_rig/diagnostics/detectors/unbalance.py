@@ -11,12 +11,15 @@ revolutions with the mean of the `step_before` revolutions that end `step_gap` r
   `step_rel` of the vector before, `noise_k` noise deviations, `step_floor_m`);
 * within each of the two windows the vector moves by at most `step_drift` of the step (a step, not the slow
   change of a growing crack or a wearing seal);
-* no journal centerline moves by `preload_off` of the bearing clearance (that is a radial load, the
-  ``preload`` condition) and no plane shows rub evidence (a rub changes 1X as well).
+* no journal centerline moves by `preload_on` of the bearing clearance (that is a radial load, the
+  ``preload`` condition; a larger orbit in the nonlinear film moves the journals a little, too) and no
+  plane shows rub evidence (a rub changes 1X as well);
+* the step happens within one revolution: at every probe, the change over two consecutive revolutions
+  across the gap (the revolution the step falls in and the next) carries at least `step_jump` of it.
 
-The event is reported whole, dated at the first revolution after the "before" window (the step lies in
-it) and cleared at the revolution that decided it; ``value`` is the size of the step, the largest 1X
-vector change over the probes (m). The window then starts again after the step.
+The event is reported whole, dated at that revolution and cleared at the revolution that decided it;
+``value`` is the size of the step, the largest 1X vector change over the probes (m). The window then starts
+again after the step.
 """
 
 from __future__ import annotations
@@ -74,9 +77,19 @@ class UnbalanceChangeDetector:
         bearing = revolution.bearing
         if np.any(bearing):
             shift = np.abs(mean(after, "centerline") - mean(before, "centerline"))[bearing]
-            if np.max(shift) >= s.preload_off * self.clearance:
+            if np.max(shift) >= s.preload_on * self.clearance:
                 return []
-        first = revs[s.step_before]
+        # The step happens within a revolution, which the fits of that revolution and the next share (it
+        # falls inside one): those two must carry `step_jump` of the whole step (a drift spreads it).
+        v = np.array([r.v1 for r in revs[s.step_before - 1:s.step_before + s.step_gap + 1]])
+        jumps = np.abs(v[2:] - v[:-2])
+        j = int(np.argmax(np.sum(jumps, axis=1)))
+        if np.any(jumps[j] < s.step_jump * step):
+            return []
+        # Dated at the first of the two that moves by a quarter of the step: the one the step falls in.
+        single = np.sum(np.abs(np.diff(v[j:j + 3], axis=0)), axis=1)
+        m = j + 1 if single[0] >= 0.25 * float(np.sum(step)) else j + 2
+        first = revs[s.step_before - 1 + m]
         k = int(np.argmax(step))
         rel = step / np.maximum(np.abs(v_b), 1e-12)
         event = Event(condition="unbalance_change", probe="machine", onset_s=first.t_open_s,
