@@ -20,8 +20,11 @@ from __future__ import annotations
 
 import math
 import sys
+import time
+from collections import deque
 from dataclasses import replace
 
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
@@ -39,6 +42,9 @@ SUBSCRIBER_DEPTH = 1000  # deep reader queues: a busy monitor must not lose bloc
 # analysed and never reads them back, so it keeps few: the library's default (100 000, for offline use) at
 # ~4 kB a revolution (8 channels) grew the node by ~12 MiB per minute at 3000 rpm until the cap, ~0.4 GiB.
 LIVE_HISTORY = 100
+# Probe blocks wait for the keyphasor pulse after them at most this long (s, wall time), checked this often.
+HOLD_S = 1.0
+HOLD_CHECK_S = 0.1
 
 
 class DiagnosticsNode(Node):
@@ -65,22 +71,45 @@ class DiagnosticsNode(Node):
                       (topics.SPEED, self._on_speed)):
             qos = QoSProfile(depth=max(t.qos.depth, SUBSCRIBER_DEPTH), durability=t.qos.durability)
             self.create_subscription(t.msgtype, t.name, cb, qos)
+        # Probe blocks wait for the keyphasor stream (see `_release`); pulses and speeds go in at once.
+        self.held: deque[tuple[float, float, object]] = deque()  # (block end t, wall time received, block)
+        self.t_keyphasor = -math.inf  # latest pulse received (s, data time)
+        # A wall-clock timer: the node runs on simulation time, which stands still while the rig is paused.
+        self.create_timer(HOLD_CHECK_S, self._release, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info("monitoring /rig/probes, /rig/keyphasor and /rig/speed")
 
     def _on_probes(self, msg) -> None:
         block = convert.probe_block_from_msg(msg)
         if block.first_sample_index == 0 and self.t_data > 0:  # the simulator was reset: start over
+            self.held.clear()
+            self.t_keyphasor = -math.inf
             self.get_logger().info(f"probe blocks restarted at sample 0 after t = {self.t_data:.3f} s: "
                                    "restarting the monitor")
             self.monitor = Monitor(self.monitor.config)
             self.tracker, self.details, self.next_status_s = EventTracker(), {}, None
             self.t_data = -math.inf
         t_end = (block.first_sample_index + block.n_samples) / block.fs_hz
-        self._after(self.monitor.feed_block(block), t_end)
+        self.held.append((t_end, time.monotonic(), block))
+        self._release()
 
     def _on_keyphasor(self, msg) -> None:
         t = convert.keyphasor_from_msg(msg)
+        self.t_keyphasor = max(self.t_keyphasor, t)
         self._after(self.monitor.feed_keyphasor(t), t)
+        self._release()
+
+    def _release(self) -> None:
+        """Feed the held probe blocks the keyphasor stream has caught up with.
+
+        The topics reach the node through separate readers: behind a backlog (a busy host, a fast-forward)
+        the blocks can run seconds of data ahead of the pulses, and the monitor would declare every pulse
+        it has not seen yet missing (a false sensor fault). A block is fed once a pulse after its end has
+        arrived, or after HOLD_S of wall time without one (a stopped machine, a real loss of the pulse).
+        """
+        now = time.monotonic()
+        while self.held and (self.held[0][0] <= self.t_keyphasor or now - self.held[0][1] >= HOLD_S):
+            t_end, _, block = self.held.popleft()
+            self._after(self.monitor.feed_block(block), t_end)
 
     def _on_speed(self, msg) -> None:
         t = convert.stamp_s(msg.header.stamp)

@@ -255,3 +255,56 @@ def test_diagnose_recording_equals_any_other_feeding_of_the_same_data() -> None:
             other.feed_keyphasor(kp.pop(0))
     assert offline.events == other.events
     assert offline.features == other.features
+
+
+def test_blocks_ahead_of_their_keyphasor_pulses_raise_no_sensor_fault(ros_env, tmp_path) -> None:
+    """Behind a backlog the node's probe reader can run seconds of data ahead of its keyphasor reader. The
+    node must hold the blocks until their pulses are in (a healthy steady run: no event at all), and feed a
+    block without its pulse only after a second of waiting (then the pulse is really missing)."""
+    from nodes import convert
+    from rotor_rig.config import load_config
+    from rotor_rig.model import build_model
+    from rotor_rig.probes import ProbeSetup, keyphasor_times
+    from rotor_rig.reduced_model import reduce_model
+    from rotor_rig.solver.simulator import Simulator
+    from rotor_rig.speed import SpeedProfile
+
+    cfg = load_config()
+    sim = Simulator(reduce_model(build_model(cfg)), SpeedProfile.constant(3000.0))
+    setup = ProbeSetup.default(cfg)
+    blocks, pulses = [], []
+    for _ in range(150):  # 1.5 s of data in 10-ms blocks
+        chunk = sim.advance(0.01)
+        blocks.append(convert.probe_block_to_msg(setup.block(sim, chunk)))
+        pulses += [convert.keyphasor_to_msg(float(t)) for t in keyphasor_times(chunk)]
+    rclpy.init()
+    node = rclpy.create_node("diagnostics_hold_test")
+    diag = start("nodes.diagnostics_node", ros_env, log=tmp_path / "diagnostics.log")
+    try:
+        events: list[ConditionEvent] = []
+        features: list[RevolutionFeatures] = []
+        deep = rclpy.qos.QoSProfile(depth=1000)
+        node.create_subscription(ConditionEvent, topics.EVENTS.name, events.append, deep)
+        node.create_subscription(RevolutionFeatures, topics.FEATURES.name, features.append, deep)
+        probes = node.create_publisher(topics.PROBES.msgtype, topics.PROBES.name, deep)
+        kp = node.create_publisher(topics.KEYPHASOR.msgtype, topics.KEYPHASOR.name, deep)
+        spin_until(node, lambda: all(has_subscriber(node, t.name, "rig_diagnostics")
+                                     for t in (topics.PROBES, topics.KEYPHASOR)), 30.0,
+                   "the monitor's subscriptions", [diag])
+        spin_until(node, lambda: probes.get_subscription_count() and kp.get_subscription_count(), 10.0,
+                   "the monitor's readers to match", [diag])
+        for b in blocks:  # every block first, 1.5 s of data ahead of the first pulse
+            probes.publish(b)
+        time.sleep(0.3)
+        for p in pulses:
+            kp.publish(p)
+        n_revs = len(pulses) - 1
+        spin_until(node, lambda: len(features) >= n_revs - 2, 30.0, "the revolutions' features", [diag])
+        spin_until(node, _stable(lambda: len(events) + len(features), 1.5), 10.0, "the node to go quiet",
+                   [diag])
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+        code = stop(diag)
+    assert code == 0, (tmp_path / "diagnostics.log").read_text()[-2000:]
+    assert [(e.condition, e.probe, e.detail) for e in events] == []
