@@ -67,13 +67,14 @@ def write_scenario(sc: Scenario, out_dir: str | Path) -> dict[str, Any]:
 
 
 def scenario_machine(sc: Scenario, cfg: Any) -> dict[str, str]:
-    """The machine record of a scenario: its overrides as ``--set`` strings, its probe setup."""
+    """The machine record of a scenario: its overrides as ``--set`` strings, its probe setup, its fault
+    schedule."""
     setup = sc.probe_setup(cfg)
     overrides = [f"{k}={json.dumps(v)}" for k, v in sc.overrides]
     return machine_record(cfg, overrides=overrides, probe_setup={
         "probes": [f"{p.name}:{p.node}:{p.angle_deg:g}" for p in setup.probes], "noise_m": setup.noise_m,
         "runout_m": list(sc.runout_m), "runout_phase_deg": list(sc.runout_phase_deg),
-        "gap_voltage": setup.gap_voltage, "seed": setup.seed})
+        "gap_voltage": setup.gap_voltage, "seed": setup.seed}, faults=sc.fault_schedule().text())
 
 
 def write_suite(out_root: str | Path, names: list[str] | None = None, *, include_long: bool = True,

@@ -1,15 +1,19 @@
 """Diagnostics scenarios: rig runs with known conditions, simulated offline exactly as the rig would run them.
 
 A `Scenario` names a model configuration (overrides of the shipped preset), a speed profile, the
-instrumentation (`ProbeSetup`: noise, runout, seed, probes) and injected faults (keyphasor pulses not
-delivered). `run_scenario` runs it with the simulator node's `RigRunner` in 10-ms chunks and yields per chunk
-what the node publishes (`RigOutputs`: probe block, keyphasor instants, speed, ground truth);
+instrumentation (`ProbeSetup`: noise, runout, seed, probes), machine faults scheduled in time (``faults``, the
+text form of `rotor_rig.faults`: ``T:KEY=VALUE[/RAMP_S],...``) and injected sensor faults (keyphasor pulses
+not delivered). `run_scenario` runs it with the simulator node's `RigRunner` in 10-ms chunks and yields per
+chunk what the node publishes (`RigOutputs`: probe block, keyphasor instants, speed, ground truth);
 `nodes/scenario_writer.py` turns them into the rig's messages and a bag.
 
 `TruthRecorder` keeps, next to the published ground truth, what only the simulation knows: the noise-free
 orbits of the four measurement planes on a shaft-phase grid, from which `TruthRecorder.truth` measures the
 true sub-synchronous lines (oil whirl, subharmonics) and their orders (see `rotor_rig.scoring` for how they
-are used). Everything here is ROS-free.
+are used), and labels each fault episode from the simulation (`TruthRecorder.fault_episodes`): an
+unbalance change at each change of an unbalance vector in force, a preload while a journal preload is in
+force, a crack while a crack is open in the model (on a speed sweep, from the entry into the 2X peak that
+the noise-free orbits show). Everything here is ROS-free.
 """
 
 from __future__ import annotations
@@ -21,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from .config import RigConfig, load_config
+from .faults import FaultSchedule, parse_faults
 from .model import build_model
 from .probes import ProbeSetup, Runout, default_probes, parse_probe
 from .reduced_model import reduce_model
@@ -41,6 +46,9 @@ SUBHARMONIC_DENOMINATORS = (2, 3, 4, 5)
 FRACTION_TOL = 0.01
 WHIRL_BAND = (0.35, 0.55)  # orders of an oil whirl (forward)
 MAIN_LINE_REL = 0.5  # an episode's true lines: at least this fraction of its strongest
+STEADY_REL = 0.01  # a crack episode over which the set speed varies more than this is a sweep
+PEAK_BAND = (0.8, 1.2)  # a crack's 2X peak on a sweep: within this of the model's 2X critical
+RAMP_JOIN_S = 0.0025  # parameter changes closer than this are one change (a ramp's staircase)
 
 
 @dataclass(frozen=True)
@@ -64,9 +72,12 @@ class Scenario:
         ``NAME:NODE:ANGLE_DEG`` specs; empty for `default_probes`.
     drop_keyphasor : tuple of int
         0-based indices of keyphasor pulses that are not delivered (a missing pulse).
+    faults : str
+        Fault schedule, the text form of ``--faults`` (`rotor_rig.faults.parse_faults`); "" for none.
     expect : tuple of str
         Conditions the truth must show (a check of the scenario, not an input of the score): ``"rub"``,
-        ``"full_annular"``, ``"oil_whirl"``, ``"subharmonic"``, ``"sensor_fault"``; empty: a clean run.
+        ``"full_annular"``, ``"oil_whirl"``, ``"subharmonic"``, ``"sensor_fault"``, ``"unbalance_change"``,
+        ``"preload"``, ``"crack"``; empty: a clean run.
     expect_order : float or None
         Approximate order of the expected line (checked against the measured truth, within 0.02).
     score_from_s : float
@@ -86,6 +97,7 @@ class Scenario:
     seed: int = 0
     probes: tuple[str, ...] = ()
     drop_keyphasor: tuple[int, ...] = ()
+    faults: str = ""
     expect: tuple[str, ...] = ()
     expect_order: float | None = None
     score_from_s: float = 1.0
@@ -97,6 +109,13 @@ class Scenario:
 
     def speed_profile(self) -> SpeedProfile:
         return SpeedProfile.parse(self.profile)
+
+    def fault_schedule(self) -> FaultSchedule:
+        """The scenario's fault schedule (checked against its configuration)."""
+        sched = parse_faults(self.faults, where=f"scenario {self.name} faults") if self.faults else (
+            FaultSchedule.empty())
+        sched.check(self.config())
+        return sched
 
     def trajectory(self) -> SpeedTrajectory:
         """The profile as the run's one trajectory (sequence 1 from t = 0; mode ``hold`` for one speed)."""
@@ -120,6 +139,7 @@ class Scenario:
 
 _E05 = (("disk1.eccentricity", 5e-5), ("disk2.eccentricity", 5e-5))
 _E10 = (("disk1.eccentricity", 1e-4), ("disk2.eccentricity", 1e-4))
+_FLEX = (("stator.mass", 2.0), ("stator.stiffness", 2e6), ("stator.damping", 100.0), ("rub.stiffness", 1e9))
 
 SCENARIOS: tuple[Scenario, ...] = (
     Scenario("clean_2000", "default model at 2000 rpm: P1, no rub", "hold:2000:8"),
@@ -148,6 +168,76 @@ SCENARIOS: tuple[Scenario, ...] = (
              "hold:2000:8", runout_m=(10e-6, 5e-6), runout_phase_deg=(30.0, 110.0)),
     Scenario("missing_keyphasor_4500", "clean 4500 rpm, keyphasor pulse 300 not delivered", "hold:4500:8",
              drop_keyphasor=(300,), expect=("sensor_fault",)),
+    # Faults (MODEL.md §16), each scheduled after a steady start, with 1 um rms probe noise. Unbalance change,
+    # preload and crack on the lightly unbalanced machine (e = 0.05 mm), whose film is nearly linear so that a
+    # crack's 2X is not buried under the film's own; rubs on the default machine (e = 0.5 mm).
+    Scenario("unbalance_small_3000", "unbalance change: Disk-2 eccentricity 0.05 -> 0.10 mm at 4 s, "
+             "3000 rpm, e = 0.05 mm", "hold:3000:8", overrides=_E05, faults="4:disk2.eccentricity=1.0e-4",
+             noise_m=1e-6, seed=31, expect=("unbalance_change",)),
+    Scenario("unbalance_large_3000", "unbalance change (blade loss): Disk-2 eccentricity 0.05 -> 0.15 mm at "
+             "4 s, 3000 rpm", "hold:3000:8", overrides=_E05, faults="4:disk2.eccentricity=1.5e-4",
+             noise_m=1e-6, seed=32, expect=("unbalance_change",)),
+    Scenario("preload_light_3000", "radial preload 60 N at bearing 1 (+x) from 4 s, 3000 rpm, e = 0.05 mm",
+             "hold:3000:8", overrides=_E05, faults="4:bearing1.preload_n=60", noise_m=1e-6, seed=33,
+             expect=("preload",)),
+    Scenario("preload_heavy_3000", "radial preload 150 N at both bearings (+x) from 4 s, 3000 rpm",
+             "hold:3000:8", overrides=_E05, faults="4:bearing1.preload_n=150,4:bearing2.preload_n=150",
+             noise_m=1e-6, seed=34, expect=("preload",)),
+    Scenario("crack_growth_light_2000", "breathing crack at element 5 growing to a stiffness loss of 0.15 "
+             "over 1 s from 4 s, 2000 rpm, e = 0.05 mm", "hold:2000:8",
+             overrides=(*_E05, ("crack.element", 5)), faults="4:crack.stiffness_loss=0.15/1", noise_m=1e-6,
+             seed=35, expect=("crack",)),
+    Scenario("crack_growth_heavy_2000", "breathing crack at element 5 growing to a stiffness loss of 0.3 "
+             "over 1 s from 4 s, 2000 rpm", "hold:2000:8", overrides=(*_E05, ("crack.element", 5)),
+             faults="4:crack.stiffness_loss=0.3/1", noise_m=1e-6, seed=36, expect=("crack",)),
+    Scenario("crack_runup_light", "run-up 700 -> 3000 rpm at 200 rpm/s through half the first critical "
+             "(about 1800 rpm), crack at element 5, stiffness loss 0.15, e = 0.05 mm",
+             "hold:700:1,ramp:3000:200,hold:3000:1",
+             overrides=(*_E05, ("crack.element", 5), ("crack.stiffness_loss", 0.15)), noise_m=1e-6, seed=37,
+             expect=("crack",)),
+    Scenario("crack_runup_heavy", "the same run-up, stiffness loss 0.3",
+             "hold:700:1,ramp:3000:200,hold:3000:1",
+             overrides=(*_E05, ("crack.element", 5), ("crack.stiffness_loss", 0.3)), noise_m=1e-6, seed=38,
+             expect=("crack",)),
+    Scenario("runup_clean_low", "the crack run-ups without a crack: 700 -> 3000 rpm, e = 0.05 mm (the 2X "
+             "resonance of the film alone)", "hold:700:1,ramp:3000:200,hold:3000:1", overrides=_E05,
+             noise_m=1e-6, seed=39),
+    Scenario("rub_offset_light_2000", "partial rub against an offset stator: stator moved 0.42 mm to -x "
+             "over 0.5 s from 4 s, 2000 rpm, default model", "hold:2000:8",
+             faults="4:stator.offset_x=-0.42e-3/0.5", noise_m=1e-6, seed=40, expect=("rub",)),
+    Scenario("rub_offset_heavy_2000", "partial rub against an offset stator moved 0.50 mm to -x",
+             "hold:2000:8", faults="4:stator.offset_x=-0.50e-3/0.5", noise_m=1e-6, seed=41, expect=("rub",)),
+    Scenario("rub_flexible_light_2000", "rub against a flexible stator ring (2 kg on 2e6 N/m, 100 N s/m, "
+             "contact stiffness 1e9 N/m^1.5) moved 0.42 mm to -x from 4 s, 2000 rpm", "hold:2000:8",
+             overrides=_FLEX, faults="4:stator.offset_x=-0.42e-3/0.5", noise_m=1e-6, seed=42,
+             expect=("rub",)),
+    Scenario("rub_flexible_heavy_2000", "rub against the flexible stator ring moved 0.50 mm to -x",
+             "hold:2000:8", overrides=_FLEX, faults="4:stator.offset_x=-0.50e-3/0.5", noise_m=1e-6, seed=43,
+             expect=("rub",)),
+    Scenario("gap_closure_light_4500", "gap closure (thermal growth): stator gap 0.45 -> 0.31 mm over 1 s "
+             "from 4 s, 4500 rpm (orbit 0.35 mm), contact stiffness 1e9 N/m^1.5", "hold:4500:8",
+             overrides=(("rub.stiffness", 1e9),), faults="4:rub.clearance=0.31e-3/1", noise_m=1e-6, seed=44,
+             expect=("rub",)),
+    Scenario("gap_closure_heavy_4500", "gap closure 0.45 -> 0.28 mm over 1 s from 4 s, 4500 rpm",
+             "hold:4500:8", overrides=(("rub.stiffness", 1e9),), faults="4:rub.clearance=0.28e-3/1",
+             noise_m=1e-6, seed=45, expect=("rub",)),
+    Scenario("unb_then_preload_light", "unbalance change (Disk 2 0.05 -> 0.10 mm) at 3 s, then a "
+             "60-N preload at bearing 1 from 6 s, 3000 rpm, e = 0.05 mm", "hold:3000:9", overrides=_E05,
+             faults="3:disk2.eccentricity=1.0e-4,6:bearing1.preload_n=60", noise_m=1e-6, seed=46,
+             expect=("unbalance_change", "preload")),
+    Scenario("unb_then_preload_heavy", "unbalance change (Disk 2 0.05 -> 0.15 mm) at 3 s, then "
+             "150-N preloads at both bearings from 6 s", "hold:3000:9", overrides=_E05,
+             faults="3:disk2.eccentricity=1.5e-4,6:bearing1.preload_n=150,6:bearing2.preload_n=150",
+             noise_m=1e-6, seed=47, expect=("unbalance_change", "preload")),
+    Scenario("crack_then_unbalance_light", "crack growth (element 5, to 0.15 over 1 s from 3 s), then an "
+             "unbalance change (Disk 2 0.05 -> 0.10 mm) at 6 s, 2000 rpm, e = 0.05 mm", "hold:2000:9",
+             overrides=(*_E05, ("crack.element", 5)),
+             faults="3:crack.stiffness_loss=0.15/1,6:disk2.eccentricity=1.0e-4", noise_m=1e-6, seed=48,
+             expect=("crack", "unbalance_change")),
+    Scenario("crack_then_unbalance_heavy", "crack growth to 0.3, then Disk 2 0.05 -> 0.15 mm at 6 s",
+             "hold:2000:9", overrides=(*_E05, ("crack.element", 5)),
+             faults="3:crack.stiffness_loss=0.3/1,6:disk2.eccentricity=1.5e-4", noise_m=1e-6, seed=49,
+             expect=("crack", "unbalance_change")),
     Scenario("long_clean_noisy_5200", "10 minutes at 5200 rpm (the reference point, no rub) with 5 um rms "
              "noise, disk probes only at 12.8 kHz (false-alarm run)", "hold:5200:600",
              overrides=(("solver.probe_rate_hz", 12800.0),), noise_m=5e-6, seed=21,
@@ -169,7 +259,10 @@ def run_scenario(sc: Scenario, truth: TruthRecorder | None = None) -> Iterator[R
     profile = sc.speed_profile()
     runner = RigRunner(reduce_model(build_model(cfg)), sc.probe_setup(cfg), cfg, chunk_s=CHUNK_S,
                        lookahead_chunks=1)
-    runner.start(sc.trajectory(), profile)  # the parsed profile itself: its knots are exact in rad/s
+    # The parsed profile itself: its knots are exact in rad/s.
+    runner.start(sc.trajectory(), profile, faults=sc.fault_schedule())
+    if truth is not None:
+        truth.schedule = runner.faults  # the schedule in force, as the simulation applied it
     drops = set(sc.drop_keyphasor)
     n_kp = 0
     for _ in range(int(round(profile.duration_s / CHUNK_S))):
@@ -192,6 +285,7 @@ class TruthRecorder:
     def __init__(self, sc: Scenario) -> None:
         self.sc = sc
         self.cfg = sc.config()
+        self.schedule = sc.fault_schedule()
         b = self.cfg.bearing.nodes
         self.planes = {"brg1": int(b[0]), "brg2": int(b[1]), "disk1": int(self.cfg.disk1.node),
                        "disk2": int(self.cfg.disk2.node)}
@@ -331,6 +425,116 @@ class TruthRecorder:
                         "required": len(cur) >= min_windows})
         return eps
 
+    # -- the fault episodes --------------------------------------------------------------------------
+
+    def _parameters_in_force(self) -> list[tuple[float, Any]]:
+        """(time, ForceParameters) from the run's start: each change the schedule in force made."""
+        sched, cfg = self.schedule, self.cfg
+        return [(0.0, sched.parameters_at(cfg, 0.0))] + [(t, p) for t, p in sched.changes(cfg) if t > 0.0]
+
+    def _spans(self, present: Any, t_end: float) -> list[tuple[float, float]]:
+        """Intervals [on, off] over which ``present(params)`` holds for the parameters in force."""
+        spans: list[list[float]] = []
+        for t, params in self._parameters_in_force():
+            on = bool(present(params))
+            if on and (not spans or spans[-1][1] < t):
+                spans.append([t, t_end])
+            elif not on and spans and spans[-1][1] == t_end and spans[-1][0] <= t:
+                spans[-1][1] = t
+        return [(a, b) for a, b in spans if b > a]
+
+    def _revolution_2x(self) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        """Per revolution of the truth grid: its start time and, per plane, the semi-major axis of the 2X
+        ellipse of the noise-free orbit (m): |forward 2X| + |backward 2X|."""
+        tg, zs = self._grid()
+        n = len(tg) // PPR
+        out = {}
+        for plane, z in zs.items():
+            c = np.fft.fft(z[:n * PPR].reshape(n, PPR), axis=1) / PPR
+            out[plane] = np.abs(c[:, 2]) + np.abs(c[:, -2])
+        return tg[:n * PPR:PPR], out
+
+    def _peak_entry(self, t_from: float, t_to: float) -> tuple[float, str, float] | None:
+        """On a speed sweep over [t_from, t_to]: the entry into the half-power band of the 2X peak of the
+        noise-free orbits near the simulated model's 2X critical (`PEAK_BAND` around the speed where 2X
+        meets its lowest lightly damped lateral mode): its time, plane and amplitude, from the plane where
+        that peak is largest (a maximum inside the band, not at its edge); None when there is none."""
+        from .diagnostics.design import mode_crossing_rpm  # local: the design search is a few mode solutions
+
+        crit = mode_crossing_rpm(self.cfg, 2.0, (300.0, 6000.0))
+        if crit is None:
+            return None
+        t_rev, a2 = self._revolution_2x()
+        rpm = np.asarray(self.sc.speed_profile().omega(t_rev), dtype=float) / RPM
+        sweep = (t_rev >= t_from) & (t_rev <= t_to)
+        band = sweep & (rpm >= PEAK_BAND[0] * crit) & (rpm <= PEAK_BAND[1] * crit)
+        if not band.any():
+            return None
+        best: tuple[float, str, float] | None = None
+        idx = np.flatnonzero(band)
+        for plane, a in a2.items():
+            j = int(np.argmax(a[band]))
+            if j in (0, len(idx) - 1):
+                continue  # largest at an edge of the band: a 2X that grows or falls there, no peak
+            k = int(idx[j])
+            below = np.flatnonzero(sweep[:k] & (a[:k] < a[k] / np.sqrt(2.0)))
+            i = int(below[-1]) + 1 if len(below) else int(np.flatnonzero(sweep)[0])
+            if best is None or a[k] > best[2]:
+                best = (float(t_rev[i]), plane, float(a[k]))
+        return best
+
+    def _sweep_end(self, t_from: float, t_to: float) -> float | None:
+        """The last instant in [t_from, t_to] where the set speed still changes (the end of the last ramp),
+        or None when it stays within `STEADY_REL` (a steady run)."""
+        prof = self.sc.speed_profile()
+        tt = np.linspace(t_from, t_to, 400)
+        w = np.asarray(prof.omega(tt), dtype=float)
+        if np.ptp(w) <= STEADY_REL * max(float(np.max(w)), 1e-9):
+            return None
+        moving = np.flatnonzero(np.abs(np.diff(w)) > 1e-9 * np.max(w))
+        return float(tt[moving[-1] + 1])
+
+    def fault_episodes(self) -> list[dict[str, Any]]:
+        """The fault episodes of the run, from the parameters the simulation had in force (the schedule it
+        applied, `RigRunner.faults`) and, for a crack on a sweep, from its noise-free orbits.
+
+        * ``unbalance_change``: each change of an unbalance vector (m e, phase) in force, over [first, last]
+          change of a ramp's staircase (an instant for a step);
+        * ``preload``: while a journal preload is in force;
+        * ``crack``: while the model has a crack with a stiffness loss in force; over a speed sweep it
+          begins at the entry into the half-power band of the 2X peak (the crack's 2X resonance near half
+          the first critical), and ``deadline_s`` is the end of the sweep, by which it must be found.
+
+        Each is required when it ends after ``score_from_s``.
+        """
+        t_end = float(self.chunk_t[-1]) if self.chunk_t else 0.0
+        sc, eps = self.sc, []
+        changes: list[list[float]] = []
+        steps = self._parameters_in_force()
+        for (_, p0), (t1, p1) in zip(steps, steps[1:], strict=False):
+            if _unbalance_vectors(p0) != _unbalance_vectors(p1):
+                if changes and t1 - changes[-1][1] <= RAMP_JOIN_S:
+                    changes[-1][1] = t1
+                else:
+                    changes.append([t1, t1])
+        for a, b in changes:
+            eps.append({"condition": "unbalance_change", "onset_s": a, "end_s": b})
+        for a, b in self._spans(lambda p: any(fx or fy for fx, fy in p.preloads_n), t_end):
+            eps.append({"condition": "preload", "onset_s": a, "end_s": b})
+        if self.cfg.crack.element > 0:
+            for a, b in self._spans(lambda p: p.crack_loss > 0.0, t_end):
+                end_sweep = self._sweep_end(a, b)
+                if end_sweep is None:
+                    eps.append({"condition": "crack", "onset_s": a, "end_s": b})
+                    continue
+                entry = self._peak_entry(a, end_sweep)
+                if entry is not None:
+                    eps.append({"condition": "crack", "onset_s": entry[0], "end_s": b,
+                                "deadline_s": end_sweep, "plane": entry[1], "peak_2x_m": entry[2]})
+        for e in eps:
+            e["required"] = bool(e["end_s"] >= sc.score_from_s)
+        return sorted(eps, key=lambda e: (e["onset_s"], e["condition"]))
+
     def truth(self) -> dict[str, Any]:
         """The scenario's truth as scenario.json stores it."""
         sc = self.sc
@@ -352,6 +556,8 @@ class TruthRecorder:
                   and e["condition"] != "line_transient"}
         if sensor:
             found.add("sensor_fault")
+        faults = self.fault_episodes()
+        found |= {e["condition"] for e in faults if e["required"]}
         checks = {c: c in found for c in sc.expect}
         unexpected = sorted(found - set(sc.expect) - {"full_annular"})
         order_ok = None
@@ -359,8 +565,14 @@ class TruthRecorder:
             os_ = [o for e in lines if e["required"] for o in e["orders"]]
             order_ok = any(abs(abs(o) - sc.expect_order) < 0.02 for o in os_)
         return {"median_rpm": rpm, "contact_fraction_per_rev": cf, "rub_episodes": [e.to_dict() for e in eps],
-                "line_episodes": lines, "sensor_episodes": sensor, "conditions": sorted(found),
+                "line_episodes": lines, "sensor_episodes": sensor, "fault_episodes": faults,
+                "faults_in_force": self.schedule.text(), "conditions": sorted(found),
                 "expect_met": checks, "unexpected": unexpected, "expect_order_met": order_ok}
+
+
+def _unbalance_vectors(params: Any) -> list[tuple[float, float]]:
+    """The unbalances of a `ForceParameters` as (m e, phase) pairs."""
+    return [(u.moment, u.phase_rad) for u in params.unbalances]
 
 
 def _interp_order(a: np.ndarray, orders: np.ndarray, k: int) -> float:

@@ -19,6 +19,11 @@ The contract of the score
   line at 0.35-0.55X an oil whirl, anything else a line transient (a free vibration after a jump), an optional
   episode of both conditions.
 * ``sensor_fault`` (keyphasor): one required episode at each keyphasor pulse that was not delivered.
+* ``unbalance_change``, ``preload``, ``crack``: the fault episodes `rotor_rig.scenarios.TruthRecorder`
+  labels from the parameters the simulation had in force: an unbalance change at each change of an
+  unbalance vector (an instant for a step), a preload while a journal preload acts, a crack while the
+  model's crack has a stiffness loss; a crack on a speed sweep from the entry into the half-power band of
+  its 2X peak (noise-free orbits) to the end, with a *deadline*, the end of the sweep.
 
 **Alarms.** The monitor's events of one condition are merged over planes into alarms: overlapping intervals
 ``[onset, clear]`` (an event still active at the end lasts to the end) become one alarm. Only keyphasor
@@ -40,7 +45,10 @@ need a window to clear). Revolutions convert to time at the speed there.
 * latency (revolutions) = (onset of the first matching alarm - episode start) × speed, clipped at 0, plus the
   revolutions the monitor needs after an alarm's onset before it raises it (``raise_delay_revs``: for rub the
   latch's ``n_on``, as an event's onset is the start of the first revolution of evidence), so that it is the
-  delay to the decision; reported as the median over detected required episodes;
+  delay to the decision; reported as the median over detected required episodes without a deadline;
+* an episode with a deadline (a crack on a run-up) is detected in time when its first matching alarm is
+  raised (onset plus the raise delay) by the deadline; ``deadlines_met`` / ``deadline_episodes`` count them
+  and its latency is left out of the median;
 * false alarms per hour = false alarms / scored hours (from ``score_from_s`` to the end);
 * order error (lines) = the distance from |order| of each matched event to the nearest |order| of the
   episode's true lines (the lines of at least half the strongest over the episode; an oil whirl comes with
@@ -62,9 +70,9 @@ from .config import RigConfig, load_config
 from .errors import ConfigError, RotorRigError
 
 __all__ = ["Alarm", "ConditionScore", "Episode", "REQUIREMENTS", "SCORED", "load_config_over", "merge_alarms",
-           "rub_episodes", "score_condition", "score_dir", "score_one", "summarise"]
+           "raise_delays", "rub_episodes", "score_condition", "score_dir", "score_one", "summarise"]
 
-SCORED = ("rub", "oil_whirl", "subharmonic", "sensor_fault")
+SCORED = ("rub", "oil_whirl", "subharmonic", "unbalance_change", "preload", "crack", "sensor_fault")
 MERGE_REVS = 3.0
 MIN_REVS = 5.0
 EARLY_REVS = 5.0
@@ -83,6 +91,7 @@ class Episode:
     required: bool = True
     order: float | None = None
     orders: tuple[float, ...] = ()  # every true line of the episode (lines); order is the strongest
+    deadline_s: float | None = None  # found by then (a crack on a run-up: the end of the sweep)
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -112,6 +121,8 @@ class ConditionScore:
     hours: float = 0.0
     latencies_revs: list[float] = field(default_factory=list)
     order_errors: list[float] = field(default_factory=list)
+    deadline_episodes: int = 0  # required episodes with a deadline
+    deadlines_met: int = 0
 
     @property
     def precision(self) -> float | None:
@@ -136,7 +147,7 @@ class ConditionScore:
 
     def add(self, other: ConditionScore) -> None:
         for k in ("episodes", "detected", "optional", "alarms_true", "alarms_false", "alarms_optional",
-                  "hours"):
+                  "hours", "deadline_episodes", "deadlines_met"):
             setattr(self, k, getattr(self, k) + getattr(other, k))
         self.latencies_revs += other.latencies_revs
         self.order_errors += other.order_errors
@@ -148,7 +159,8 @@ class ConditionScore:
                 "hours": self.hours, "precision": self.precision, "recall": self.recall,
                 "median_latency_revs": self.median_latency_revs, "latencies_revs": list(self.latencies_revs),
                 "false_alarms_per_hour": self.false_alarms_per_hour,
-                "max_order_error": self.max_order_error,
+                "max_order_error": self.max_order_error, "deadline_episodes": self.deadline_episodes,
+                "deadlines_met": self.deadlines_met,
                 "median_order_error": float(np.median(self.order_errors)) if self.order_errors else None}
 
 
@@ -226,10 +238,15 @@ def score_condition(condition: str, episodes: Sequence[Episode], alarms: Sequenc
     for i, e in enumerate(eps):
         if not e.required:
             continue
+        s.deadline_episodes += e.deadline_s is not None
         first = [a for a, h in zip(als, hits, strict=True) if i in h]
         if first:
             s.detected += 1
             onset = min(a.onset_s for a in first)
+            if e.deadline_s is not None:
+                decided = onset + raise_delay_revs * _rev_s(onset, rpm_fn)
+                s.deadlines_met += decided <= e.deadline_s + 1e-9
+                continue
             lat = _revs(e.start_s, onset, rpm_fn) if onset > e.start_s else 0.0
             s.latencies_revs.append(max(0.0, lat) + raise_delay_revs)
     return s
@@ -256,10 +273,11 @@ def summarise(per_scenario: Sequence[dict[str, ConditionScore]]) -> dict[str, Co
 
 def score_run(*, events: Iterable[Any], truth_t_s: Sequence[float], truth_in_contact: Sequence[bool],
               speed_t_s: Sequence[float], speed_rpm: Sequence[float], line_episodes: Iterable[dict] = (),
-              sensor_episodes: Iterable[dict] = (), t_from_s: float = 0.0, t_end_s: float | None = None,
+              sensor_episodes: Iterable[dict] = (), fault_episodes: Iterable[dict] = (),
+              t_from_s: float = 0.0, t_end_s: float | None = None,
               chunk_s: float = 0.01, raise_delay_revs: dict[str, float] | None = None
               ) -> dict[str, ConditionScore]:
-    """Score one run: rub episodes from the per-chunk ground truth, line and sensor episodes as
+    """Score one run: rub episodes from the per-chunk ground truth, line, sensor and fault episodes as
     `rotor_rig.scenarios.TruthRecorder.truth` stores them, the monitor's ``events``; the speed converts
     revolutions to time."""
     st, sv = np.asarray(speed_t_s, dtype=float), np.asarray(speed_rpm, dtype=float)
@@ -280,6 +298,10 @@ def score_run(*, events: Iterable[Any], truth_t_s: Sequence[float], truth_in_con
                            e.get("order"), tuple(float(o) for o in e.get("orders", ()))))
     for e in sensor_episodes:
         eps.append(Episode("sensor_fault", float(e["onset_s"]), float(e["end_s"]), bool(e["required"])))
+    for e in fault_episodes:
+        deadline = e.get("deadline_s")
+        eps.append(Episode(e["condition"], float(e["onset_s"]), float(e["end_s"]), bool(e["required"]),
+                           deadline_s=None if deadline is None else float(deadline)))
     out = {}
     for c in SCORED:
         alarms = merge_alarms(events, c, t_end, probe="keyphasor" if c == "sensor_fault" else None)
@@ -293,8 +315,7 @@ def score_run(*, events: Iterable[Any], truth_t_s: Sequence[float], truth_in_con
 # (`score_dir`), as `rotor-rig score` prints them
 
 
-REQUIREMENTS = {"rub_recall": 0.95, "rub_precision": 0.95, "rub_median_latency_revs": 10.0,
-                "line_order_error": 0.01}
+REQUIREMENTS = {"recall": 0.95, "precision": 0.95, "median_latency_revs": 10.0, "line_order_error": 0.01}
 LONG_FA_RUN = "long_clean_noisy_5200"
 
 
@@ -376,15 +397,30 @@ def score_one(bag: Path, scenario_json: Path | None, *, config_file: Path | None
     scores = score_run(events=events, truth_t_s=rec.truth_t_s, truth_in_contact=rec.truth_in_contact,
                        speed_t_s=rec.speed_t_s, speed_rpm=rec.speed_rpm,
                        line_episodes=truth.get("line_episodes", ()),
-                       sensor_episodes=truth.get("sensor_episodes", ()), t_from_s=t_from, t_end_s=t_end,
-                       raise_delay_revs=_raise_delays(mon.config))
+                       sensor_episodes=truth.get("sensor_episodes", ()),
+                       fault_episodes=truth.get("fault_episodes", ()), t_from_s=t_from, t_end_s=t_end,
+                       raise_delay_revs=raise_delays(mon.config))
     wall = time.perf_counter() - w0
     return {"scenario": name, "bag": str(bag), "duration_s": t_end, "truth": truth.get("conditions", []),
             "description": doc["scenario"]["description"] if doc else "",
             "scores": scores, "wall_s": wall,
             "events": [{"condition": e.condition, "probe": e.probe, "onset_s": e.onset_s,
                         "clear_s": e.clear_s, "order": e.order, "detail": e.detail}
-                       for e in events if e.condition in SCORED]}
+                       for e in events if e.condition in SCORED],
+            "other_events": {c: n for c, n in _other_events(events, t_from).items() if n}}
+
+
+def _other_events(events: list[Any], t_from_s: float) -> dict[str, int]:
+    """Events of the conditions that are not scored (levels, resonance, chaos, sensor faults other than the
+    keyphasor's) that reach past ``t_from_s``, per condition: they have no truth to match, so they are
+    counted, not scored."""
+    out: dict[str, int] = {}
+    for e in events:
+        if e.condition in SCORED and (e.condition != "sensor_fault" or e.probe == "keyphasor"):
+            continue
+        if e.clear_s is None or e.clear_s >= t_from_s:
+            out[e.condition] = out.get(e.condition, 0) + 1
+    return out
 
 
 def load_config_over(cfg: RigConfig, overrides: tuple[str, ...] | list[str]) -> RigConfig:
@@ -396,31 +432,47 @@ def load_config_over(cfg: RigConfig, overrides: tuple[str, ...] | list[str]) -> 
     return cfg
 
 
-def _raise_delays(mc: Any) -> dict[str, float]:
+def raise_delays(mc: Any) -> dict[str, float]:
     """Revolutions between an event's onset and the monitor raising it: the rub latch needs ``n_on``
     revolutions; a spectrum event's onset is the start of the last revolution of its window (one more)."""
-    return {"rub": float(mc.rub.n_on), "oil_whirl": 1.0, "subharmonic": 1.0, "sensor_fault": 0.0}
+    m = mc.machine
+    return {"rub": float(mc.rub.n_on), "oil_whirl": 1.0, "subharmonic": 1.0, "sensor_fault": 0.0,
+            "unbalance_change": float(m.step_gap + m.step_after), "preload": float(m.n_on),
+            "crack": float(m.n_on)}
+
+
+def _at_least(v: float | None, target: float) -> bool:
+    return bool(v is not None and v >= target)
 
 
 def _requirements(total: dict[str, ConditionScore], runs: list[dict[str, Any]]) -> dict[str, Any]:
-    rub = total["rub"]
+    """Per scored condition recall and precision >= 0.95 and median latency <= 10 revolutions (episodes with
+    a deadline: each found by it), every line event within 0.01 order, and no false alarm of any scored
+    condition in the clean runs and the long false-alarm run."""
+    out: dict[str, Any] = {}
+    for c in SCORED:
+        t = total[c]
+        out[f"{c}_recall"] = {"value": t.recall, "target": ">= 0.95",
+                              "met": _at_least(t.recall, REQUIREMENTS["recall"])}
+        out[f"{c}_precision"] = {"value": t.precision, "target": ">= 0.95",
+                                 "met": _at_least(t.precision, REQUIREMENTS["precision"])}
+        if t.latencies_revs or not t.deadline_episodes:
+            lat = t.median_latency_revs
+            out[f"{c}_median_latency_revs"] = {"value": lat, "target": "<= 10",
+                                               "met": bool(lat is not None
+                                                           and lat <= REQUIREMENTS["median_latency_revs"])}
+        if t.deadline_episodes:
+            out[f"{c}_found_by_deadline"] = {"value": f"{t.deadlines_met}/{t.deadline_episodes}",
+                                             "target": "all (before the run-up ends)",
+                                             "met": bool(t.deadlines_met == t.deadline_episodes)}
     errs = total["oil_whirl"].order_errors + total["subharmonic"].order_errors
-    long_runs = [r for r in runs if r["scenario"] == LONG_FA_RUN]
-    out = {
-        "rub_recall": {"value": rub.recall, "target": ">= 0.95",
-                       "met": rub.recall is not None and rub.recall >= REQUIREMENTS["rub_recall"]},
-        "rub_precision": {"value": rub.precision, "target": ">= 0.95",
-                          "met": rub.precision is not None
-                          and rub.precision >= REQUIREMENTS["rub_precision"]},
-        "rub_median_latency_revs": {"value": rub.median_latency_revs, "target": "<= 10",
-                                    "met": rub.median_latency_revs is not None
-                                    and rub.median_latency_revs <= REQUIREMENTS["rub_median_latency_revs"]},
-        "line_order_error": {"value": max(errs) if errs else None, "target": "<= 0.01 (every event)",
-                             "met": bool(errs) and max(errs) <= REQUIREMENTS["line_order_error"]},
-    }
-    if long_runs:
-        fa = long_runs[0]["scores"]["rub"].alarms_false
-        out["long_run_false_rub_alarms"] = {"value": fa, "target": "0", "met": fa == 0}
+    out["line_order_error"] = {"value": max(errs) if errs else None, "target": "<= 0.01 (every event)",
+                               "met": bool(errs) and bool(max(errs) <= REQUIREMENTS["line_order_error"])}
+    quiet = [r for r in runs if not r["truth"] or r["scenario"] == LONG_FA_RUN]
+    if quiet:
+        fa = int(sum(r["scores"][c].alarms_false for r in quiet for c in SCORED))
+        out["clean_runs_false_alarms"] = {"value": fa, "target": f"0 (in {len(quiet)} clean runs, the long "
+                                          "run included)", "met": fa == 0}
     return out
 
 

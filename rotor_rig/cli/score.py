@@ -89,8 +89,10 @@ def _cell(s: ConditionScore) -> str:
     txt = f"{s.detected}/{s.episodes}"
     if s.alarms_false:
         txt += f" FA{s.alarms_false}"
-    if s.condition == "rub" and s.latencies_revs:
+    if s.latencies_revs:
         txt += f" {_f(s.median_latency_revs, '.1f')}rev"
+    if s.deadline_episodes:
+        txt += f" in time {s.deadlines_met}/{s.deadline_episodes}"
     if s.order_errors:
         txt += f" Δo{max(s.order_errors):.3f}"
     return txt
@@ -103,19 +105,22 @@ def format_tables(res: dict[str, Any]) -> str:
         lines.append(f"| {r['scenario']} | {', '.join(r['truth']) or 'clean'} | "
                      + " | ".join(_cell(r["scores"][c]) for c in SCORED) + " |")
     lines += ["", "cells: episodes detected / required, FA = false alarms, median latency (revolutions), "
+              "in time = found before the deadline (a crack on a run-up: the end of the run-up), "
               "Δo = largest order error", "",
               "| condition | episodes | detected | alarms true | false | precision | recall | median latency "
-              "(rev) | false alarms / h | max order error |", "|---|---|---|---|---|---|---|---|---|---|"]
+              "(rev) | in time | false alarms / h | max order error |", "|---" * 11 + "|"]
     for c in SCORED:
         s = res["total"][c]
+        in_time = f"{s.deadlines_met}/{s.deadline_episodes}" if s.deadline_episodes else "-"
         lines.append(f"| {c} | {s.episodes} | {s.detected} | {s.alarms_true} | {s.alarms_false} | "
                      f"{_f(s.precision, '.3f')} | {_f(s.recall, '.3f')} | "
-                     f"{_f(s.median_latency_revs, '.1f')} | "
+                     f"{_f(s.median_latency_revs, '.1f')} | {in_time} | "
                      f"{s.false_alarms_per_hour:.1f} | {_f(s.max_order_error, '.4f')} |")
     lines += ["", "| requirement | target | measured | met |", "|---|---|---|---|"]
     for k, v in res["requirements"].items():
         val = v["value"]
-        lines.append(f"| {k} | {v['target']} | {val if isinstance(val, int) else _f(val, '.4g')} | "
+        shown = val if isinstance(val, int | str) else _f(val, '.4g')
+        lines.append(f"| {k} | {v['target']} | {shown} | "
                      f"{'yes' if v['met'] else 'NO'} |")
     return "\n".join(lines)
 

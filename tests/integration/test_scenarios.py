@@ -16,15 +16,20 @@ from nodes.scenario_writer import write_scenario
 from rotor_rig.probes import ProbeBlock
 from rotor_rig.recording import RigRecording, diagnose_recording, read_recording
 from rotor_rig.scenarios import by_name
-from rotor_rig.scoring import score_run
+from rotor_rig.scoring import raise_delays, score_run
 
-# Shortened members of the suite (the same definitions, less simulated time), and the whirl case as it is.
+# Shortened members of the suite (the same definitions, less simulated time), and the whirl case as it is;
+# four of the fault scenarios, their faults at 4 s, cut at 6 s.
 CASES = {
     "clean_4500": replace(by_name("clean_4500"), profile="hold:4500:5"),
     "rub_light_4500": replace(by_name("rub_light_4500"), profile="hold:4500:5"),
     "whirl_6500": by_name("whirl_6500"),
     "missing_keyphasor_4500": replace(by_name("missing_keyphasor_4500"), profile="hold:4500:5"),
+    **{n: replace(by_name(n), profile=by_name(n).profile.replace(":8", ":6")) for n in (
+        "unbalance_small_3000", "preload_light_3000", "crack_growth_heavy_2000", "rub_offset_light_2000")},
 }
+FAULTS = {"unbalance_small_3000": "unbalance_change", "preload_light_3000": "preload",
+          "crack_growth_heavy_2000": "crack", "rub_offset_light_2000": "rub"}
 
 
 def read_with_rosbags(bag: Path) -> RigRecording:
@@ -69,8 +74,8 @@ def scored(tmp_path_factory) -> dict[str, dict]:
         scores = score_run(events=mon.events, truth_t_s=rec.truth_t_s, truth_in_contact=rec.truth_in_contact,
                            speed_t_s=rec.speed_t_s, speed_rpm=rec.speed_rpm,
                            line_episodes=tr["line_episodes"], sensor_episodes=tr["sensor_episodes"],
-                           t_from_s=sc.score_from_s,
-                           raise_delay_revs={"rub": float(mon.config.rub.n_on)})
+                           fault_episodes=tr["fault_episodes"], t_from_s=sc.score_from_s,
+                           raise_delay_revs=raise_delays(mon.config))
         out[name] = {"doc": doc, "rec": rec, "bag": bag, "scores": scores,
                      "json": root / name / "scenario.json"}
     return out
@@ -100,7 +105,7 @@ def test_rosbags_reads_what_our_reader_reads(scored):
 
 
 def test_rub_requirements(scored):
-    rub = [r["scores"]["rub"] for r in scored.values()]
+    rub = [r["scores"]["rub"] for n, r in scored.items() if n not in FAULTS]
     episodes = sum(s.episodes for s in rub)
     assert episodes == 1
     assert sum(s.detected for s in rub) == episodes  # recall 1
@@ -120,3 +125,19 @@ def test_missing_keyphasor_detected_and_clean_run_quiet(scored):
     for name in ("clean_4500", "missing_keyphasor_4500"):
         for c, sc in scored[name]["scores"].items():
             assert sc.alarms_false == 0, (name, c)
+
+
+def test_each_fault_is_labelled_from_the_simulation_and_found_alone(scored):
+    """The truth of each fault scenario is its one fault (from the schedule the simulation applied, or rub
+    contact), the monitor finds it within 10 revolutions, and raises no other scored condition."""
+    for name, cond in FAULTS.items():
+        tr = scored[name]["doc"]["truth"]
+        assert tr["conditions"] == [cond], (name, tr["conditions"])
+        assert tr["faults_in_force"] == CASES[name].fault_schedule().text()
+        for c, s in scored[name]["scores"].items():
+            assert s.alarms_false == 0, (name, c)
+            if c == cond:
+                assert (s.detected, s.episodes) == (1, 1), name
+                assert s.latencies_revs and max(s.latencies_revs) <= 10.5, (name, s.latencies_revs)
+    step = [e for e in scored["unbalance_small_3000"]["doc"]["truth"]["fault_episodes"]]
+    assert [(e["condition"], e["onset_s"], e["end_s"]) for e in step] == [("unbalance_change", 4.0, 4.0)]

@@ -109,3 +109,27 @@ def test_score_run_and_summarise():
     total = summarise([s, s])
     assert (total["rub"].detected, total["rub"].episodes) == (2, 2)
     assert total["rub"].hours == pytest.approx(2 * 3.0 / 3600)
+
+
+def test_fault_episodes_score_every_machine_condition_and_deadlines_replace_latency():
+    """An unbalance change (an instant), a preload (to the end) and a crack on a run-up (with a deadline):
+    each matched by its own condition's events; the crack's alarm raised before the deadline counts as in
+    time and leaves the median latency; an alarm of the wrong condition is a false alarm of that one."""
+    faults = [{"condition": "unbalance_change", "onset_s": 0.5, "end_s": 0.5, "required": True},
+              {"condition": "preload", "onset_s": 1.0, "end_s": 2.0, "required": True},
+              {"condition": "crack", "onset_s": 0.2, "end_s": 2.0, "deadline_s": 1.5, "required": True}]
+    events = [Event("unbalance_change", "machine", 0.5, clear_s=0.56), Event("preload", "machine", 1.03),
+              Event("crack", "machine", 1.2), Event("unbalance_change", "machine", 1.5, clear_s=1.56)]
+    t, c = contact_flags(200, [])
+    s = score_run(events=events, truth_t_s=t, truth_in_contact=c, speed_t_s=[0.0, 2.0],
+                  speed_rpm=[RPM, RPM], fault_episodes=faults, t_from_s=0.1,
+                  raise_delay_revs={"unbalance_change": 6.0, "preload": 3.0, "crack": 3.0})
+    u, p, k = s["unbalance_change"], s["preload"], s["crack"]
+    assert (u.detected, u.episodes, u.alarms_true, u.alarms_false) == (1, 1, 1, 1)
+    assert u.latencies_revs == [pytest.approx(6.0)]
+    assert (p.detected, p.alarms_false) == (1, 0) and p.latencies_revs == [pytest.approx(3.0 + 3.0)]
+    assert (k.detected, k.deadline_episodes, k.deadlines_met, k.latencies_revs) == (1, 1, 1, [])
+    late = [Event("crack", "machine", 1.6)]
+    k = score_run(events=late, truth_t_s=t, truth_in_contact=c, speed_t_s=[0.0, 2.0], speed_rpm=[RPM, RPM],
+                  fault_episodes=faults, t_from_s=0.1)["crack"]
+    assert (k.detected, k.deadlines_met) == (1, 0)  # matched, but after the run-up ended
