@@ -434,9 +434,14 @@ def load_config_over(cfg: RigConfig, overrides: tuple[str, ...] | list[str]) -> 
 
 def raise_delays(mc: Any) -> dict[str, float]:
     """Revolutions between an event's onset and the monitor raising it: the rub latch needs ``n_on``
-    revolutions; a spectrum event's onset is the start of the last revolution of its window (one more)."""
+    revolutions; a spectrum event's onset is the start of the last revolution of its window (one more), and
+    a fractional line is raised ``subharmonic_n_on`` of its windows (``spectrum_every × subharmonic_every``
+    revolutions apart) after the first; an unbalance change is decided ``step_gap + step_after``
+    revolutions after its step; a preload or a crack at constant speed ``n_on`` after its first revolution
+    of evidence."""
     m = mc.machine
-    return {"rub": float(mc.rub.n_on), "oil_whirl": 1.0, "subharmonic": 1.0, "sensor_fault": 0.0,
+    sub = 1.0 + (mc.subharmonic_n_on - 1) * mc.spectrum_every * mc.subharmonic_every
+    return {"rub": float(mc.rub.n_on), "oil_whirl": 1.0, "subharmonic": float(sub), "sensor_fault": 0.0,
             "unbalance_change": float(m.step_gap + m.step_after), "preload": float(m.n_on),
             "crack": float(m.n_on)}
 

@@ -92,7 +92,11 @@ class MonitorConfig:
     whirl_windows, whirl_order_tol : int, float
         Oil whirl: the line's order within ``whirl_order_tol`` over ``whirl_windows`` successive windows.
     subharmonic_n_on, subharmonic_n_off : int
-        Windows to raise / clear a fractional-line alarm.
+        Windows to raise / clear a fractional-line alarm ...
+    subharmonic_every : int
+        ... counting every this many spectrum windows (the fractional lines are judged every
+        ``spectrum_every × subharmonic_every`` revolutions, oil whirl at every window: a whirl's order must
+        hold over ``whirl_windows`` windows, a transient line must not pass as a subharmonic).
     chaos_revs, chaos_every : int
         Poincaré window for the classifier, and how often it runs (revolutions).
     chaos_tol_rel : float
@@ -125,7 +129,7 @@ class MonitorConfig:
     rub_gaps: Mapping[str, float] = field(default_factory=dict)
     rub: RubSettings = field(default_factory=RubSettings)
     spectrum_revs: int = 32
-    spectrum_every: int = 8
+    spectrum_every: int = 4
     points_per_rev: int = 64
     line_min_amplitude: float = 0.5e-6
     line_min_rel_1x: float = 0.05
@@ -134,6 +138,7 @@ class MonitorConfig:
     whirl_order_tol: float = 0.01
     subharmonic_n_on: int = 2
     subharmonic_n_off: int = 2
+    subharmonic_every: int = 2
     chaos_revs: int = 128
     chaos_every: int = 16
     chaos_tol_rel: float = 0.02
@@ -170,6 +175,7 @@ def plane_detectors(name: str, mc: MonitorConfig) -> tuple[Detector, ...]:
     """The detectors of plane ``name``, in the order they see each revolution (so events of one revolution
     are recorded in that order)."""
     return (SubharmonicDetector(name, n_on=mc.subharmonic_n_on, n_off=mc.subharmonic_n_off,
+                                every=mc.subharmonic_every,
                                 whirl_windows=mc.whirl_windows, whirl_order_tol=mc.whirl_order_tol),
             RubDetector(name, mc.rub, mc.rub_gaps.get(name)),
             LevelsDetector(name, mc.levels.get(name, Levels()), n_on=mc.level_n_on, n_off=mc.level_n_off),
