@@ -79,7 +79,8 @@ def write_readme(rep: Reproduction, cfg: RigConfig) -> Path:
         "* **Motion:** paper \"P1\" = our `period-1`, \"P2\" = `period-2`, \"period-5\" = `period-5`, "
         "\"periodic\" = any `period-n`, \"QP\" = `quasi-periodic`, \"chaos\" = `chaotic`, \"aperiodic\" = "
         "quasi-periodic or chaotic.",
-        "* **Rub:** \"no rub\" = Disk-2 radius never above δ; \"(slight) local rub\" = `local` (in contact "
+        "* **Rub:** \"no rub\" = Disk-2 radius (from the stator centre) never above δ; "
+        "\"(slight) local rub\" = `local` (in contact "
         "< 50 % of the time); \"full (whole-cycle) rub\" = `full annular` (≥ 95 %); \"rub\" = any contact; "
         "\"light rub\" = none or local.",
         f"* **Lines:** a line nX is present when one of the {N_LINES} strongest peaks of the Disk-2 x "
@@ -119,8 +120,10 @@ def write_readme(rep: Reproduction, cfg: RigConfig) -> Path:
         "",
         "The shipped presets (`rotor-rig reproduce --preset NAME`): `nan2025` (the paper's values and "
         "MODEL.md's decisions), `nan2025_whirl` (e = 0.12 mm: oil whirl in the speed sweep's regions II/III) "
-        "and `nan2025_touch` (δ = 0.515 mm: slight local rub at 3420 rpm). How they were found, and what "
-        "no setting of the levers reproduced, is in `docs/preset_search.md`.",
+        "`nan2025_touch` (δ = 0.515 mm: slight local rub at 3420 rpm), `nan2025_offset` (a flexible stator "
+        "ring offset 0.36 mm: P2 with 0.5X and local rub at 5200 rpm) and `nan2025_offset_ecc` (a heavy ring "
+        "offset 0.096 mm, k_r = 1.65e8: P2 at e = 0.795–0.8 mm). How they were found, and what no setting of "
+        "the levers reproduced, is in `docs/preset_search.md`.",
         "",
     ]
     path = rep.out_dir / "README.md"
