@@ -95,7 +95,7 @@ class DiagnosticsNode(Node):
     def _on_keyphasor(self, msg) -> None:
         t = convert.keyphasor_from_msg(msg)
         self.t_keyphasor = max(self.t_keyphasor, t)
-        self._after(self.monitor.feed_keyphasor(t), t)
+        self._after(self.monitor.feed_keyphasor(t), None)
         self._release()
 
     def _release(self) -> None:
@@ -113,11 +113,19 @@ class DiagnosticsNode(Node):
 
     def _on_speed(self, msg) -> None:
         t = convert.stamp_s(msg.header.stamp)
-        self._after(self.monitor.feed_speed(t, msg.speed_rpm), t)
+        self._after(self.monitor.feed_speed(t, msg.speed_rpm), None)
 
-    def _after(self, features: list[Features], t_s: float) -> None:
-        """Publish what one input produced: its revolutions' features, new events, the status when due."""
-        self.t_data = max(self.t_data, t_s)
+    def _after(self, features: list[Features], t_s: float | None) -> None:
+        """Publish what one input produced: its revolutions' features, new events, the status when due.
+
+        ``t_s``: the end of a fed probe block, which alone advances the status clock. Blocks go in in order
+        (`_release`), while pulses and speeds come through readers of their own, possibly seconds ahead:
+        the status is stamped by the data analysed, not by the latest message of any kind.
+        """
+        if t_s is not None:
+            self.t_data = max(self.t_data, t_s)
+        if self.t_data == -math.inf:
+            return  # nothing analysed yet: no status to stamp
         for f in features:
             self.pub[topics.FEATURES.name].publish(convert.revolution_features_to_msg(f))
             self.n_features += 1

@@ -129,7 +129,9 @@ def test_live_rub_diagnosis_matches_the_offline_diagnosis_of_the_bag(ros_env, tm
         # Stop in order: the simulator, then the monitor once it has drained its queue, the recorder last
         # once its bag holds every block and event.
         assert stop(simulator) == 0
-        spin_until(node, _stable(lambda: len(features) + len(events), 1.0), 30.0, "the monitor to drain")
+        # The blocks still on their way to this node are counted too, as the bag will hold them.
+        spin_until(node, _stable(lambda: len(features) + len(events) + n_blocks[0], 1.0), 30.0,
+                   "the monitor to drain")
         assert stop(diag) == 0
         assert stop(speed) == 0
         spin_until(node, lambda: _bag_count(bag_dir, topics.PROBES.name) >= n_blocks[0]
