@@ -154,6 +154,11 @@ class Latch:
     def active(self) -> bool:
         return self.event is not None
 
+    @property
+    def pending(self) -> bool:
+        """A raising (or clearing) run has begun: the next revolutions may complete it."""
+        return self._run > 0
+
     def update(self, raise_now: bool, clear_now: bool, t_s: float, revolution: int, *,
                order: float | None = None, value: float | None = None, detail: str = ""
                ) -> tuple[Event | None, Event | None]:

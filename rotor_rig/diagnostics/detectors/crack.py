@@ -121,10 +121,17 @@ class CrackDetector:
             if not self.latch.active:
                 self._take_reference()
             return []
+        base2 = np.maximum(np.abs(ref.v2), s.crack_2x_floor_m)
+        if not self.latch.active and not self.latch.pending:
+            # The latest revolution alone within half of what one revolution would need, everywhere: a
+            # growing 2X shows in the latest revolution first, so there is nothing to test yet.
+            quick = change_threshold(base2, ref.noise, ref.n, revolution.noise, 1, rel=s.crack_2x_rel,
+                                     k=s.noise_k, floor=s.crack_2x_floor_m)
+            if np.all(np.abs(revolution.v2 - ref.v2) < 0.5 * quick):
+                return []
         cur = list(self.recent)[-s.average_revs:]
         v1, v2 = mean(cur, "v1"), mean(cur, "v2")
         d2 = np.abs(v2 - ref.v2)
-        base2 = np.maximum(np.abs(ref.v2), s.crack_2x_floor_m)
         thr = change_threshold(base2, ref.noise, ref.n, rms(cur, "noise"), len(cur), rel=s.crack_2x_rel,
                                k=s.noise_k, floor=s.crack_2x_floor_m)
         rel1 = np.abs(v1 - ref.v1) / np.maximum(np.abs(ref.v1), 1e-12)

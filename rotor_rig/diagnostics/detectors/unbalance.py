@@ -56,7 +56,14 @@ class UnbalanceChangeDetector:
     def update(self, revolution: MachineRevolution) -> list[Event]:
         s, w = self.s, self.window
         w.append(revolution)
-        if len(w) < w.maxlen or not is_steady(w, s.speed_tol):
+        if len(w) < w.maxlen:
+            return []
+        # A step at every probe shows between the last revolution before the gap and the latest one: half
+        # of the smallest step that counts, at every probe, or nothing to test (most revolutions).
+        v0, v1 = w[s.step_before - 1].v1, revolution.v1
+        if np.any(np.abs(v1 - v0) < 0.5 * np.maximum(s.step_rel * np.abs(v0), s.step_floor_m)):
+            return []
+        if not is_steady(w, s.speed_tol):
             return []
         revs = list(w)
         before, after = revs[:s.step_before], revs[-s.step_after:]
