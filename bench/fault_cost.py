@@ -5,8 +5,11 @@ At 5200 rpm, default solver settings, the nominal rotor against the same rotor w
 ζ = 1 %), and each of the two alone to tell their shares apart. Each case runs 150 transient revolutions
 from the static equilibrium, then 64 timed ones from a snapshot; the cases are timed in turn, round after
 round, in this process (best of the rounds), so a busy shared host slows them alike and the ratio to the
-nominal case is what the figure is. The issue's requirement: crack and flexible stator together cost at
-most 20 % of the RTF (ratio ≥ 0.8).
+nominal case is what the figure is. Each run is timed on the wall clock (RTF) and on the thread's CPU clock
+("CPU RTF": simulated seconds per CPU second): on a host with more runnable processes than cores the wall
+clock also counts the time spent waiting for a core, the CPU clock only the work, so its ratio is the
+steadier one there; on a quiet host the two agree. The issue's requirement: crack and flexible stator
+together cost at most 20 % of the RTF (ratio ≥ 0.8).
 
 Run: ``NUMBA_NUM_THREADS=1 python -m bench faults`` (``--quick``: shorter runs, one round).
 """
@@ -19,6 +22,8 @@ import os
 import sys
 import time
 from dataclasses import dataclass
+
+import numpy as np
 
 from rotor_rig.config import load_config
 from rotor_rig.model import build_model
@@ -55,31 +60,39 @@ def _prepared(case: Case, transient_revs: int) -> tuple[Simulator, SimState]:
 
 def run(quick: bool = False) -> dict:
     """Time every case; return the figures, RTF ratios against the nominal case included."""
-    transient, revs, rounds = (60, 32, 1) if quick else (150, 64, 5)
+    transient, revs, rounds = (60, 32, 1) if quick else (150, 64, 15)
     prepared = [_prepared(c, transient) for c in CASES]
     duration = revs * 60.0 / SPEED_RPM
-    best = [float("inf")] * len(CASES)
+    walls = np.empty((rounds, len(CASES)))
+    cpus = np.empty((rounds, len(CASES)))
     work = [(0, 0)] * len(CASES)
-    for _ in range(rounds):
+    for k in range(rounds):
         for i, (sim, state) in enumerate(prepared):
             sim.restore(state)
             s0, f0 = sim.stats.steps, sim.stats.rhs_evaluations
-            wall = time.perf_counter()
+            wall, cpu = time.perf_counter(), time.thread_time()
             sim.advance(duration)
-            best[i] = min(best[i], time.perf_counter() - wall)
+            cpus[k, i] = time.thread_time() - cpu
+            walls[k, i] = time.perf_counter() - wall
             work[i] = (sim.stats.steps - s0, sim.stats.rhs_evaluations - f0)
-    nominal_rtf = duration / best[0]
+    best_wall, best_cpu = walls.min(axis=0), cpus.min(axis=0)
+    # Each round's ratio to the nominal run just before it: a host whose load drifts slows both alike.
+    paired = np.median(cpus[:, :1] / cpus, axis=0)
     cases = []
-    for case, (sim, _), wall, (steps, fevals) in zip(CASES, prepared, best, work, strict=True):
-        rtf = duration / wall
-        cases.append({"case": case.name, "overrides": list(case.overrides), "rtf": rtf,
-                      "ratio_to_nominal": rtf / nominal_rtf, "steps_per_rev": steps / revs,
+    for i, (case, (sim, _)) in enumerate(zip(CASES, prepared, strict=True)):
+        steps, fevals = work[i]
+        cases.append({"case": case.name, "overrides": list(case.overrides), "rtf": duration / best_wall[i],
+                      "ratio_to_nominal": best_wall[0] / best_wall[i], "cpu_rtf": duration / best_cpu[i],
+                      "cpu_ratio_to_nominal": best_cpu[0] / best_cpu[i],
+                      "paired_cpu_ratio_median": float(paired[i]), "steps_per_rev": steps / revs,
                       "rhs_per_rev": fevals / revs, "lateral_coordinates": sim.reduced.n_lateral,
-                      "us_per_step": wall / steps * 1e6})
-    both = cases[-1]["ratio_to_nominal"]
+                      "cpu_us_per_step": best_cpu[i] / steps * 1e6})
+    both = cases[-1]
     return {"speed_rpm": SPEED_RPM, "timed_revs": revs, "rounds": rounds,
-            "numba_threads": os.environ.get("NUMBA_NUM_THREADS", "unset"), "cases": cases,
-            "faults_ratio": both, "required_ratio": REQUIRED_RATIO, "meets": both >= REQUIRED_RATIO}
+            "numba_threads": os.environ.get("NUMBA_NUM_THREADS", "unset"), "load_average": os.getloadavg()[0],
+            "cases": cases, "faults_ratio": both["ratio_to_nominal"],
+            "faults_cpu_ratio": both["cpu_ratio_to_nominal"],
+            "faults_paired_cpu_ratio": both["paired_cpu_ratio_median"], "required_ratio": REQUIRED_RATIO}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -92,15 +105,22 @@ def main(argv: list[str] | None = None) -> int:
         print(json.dumps(res, indent=2))
         return 0
     print(f"fault cost at {res['speed_rpm']:g} rpm: {res['timed_revs']} timed revolutions, best of "
-          f"{res['rounds']} rounds, NUMBA_NUM_THREADS={res['numba_threads']}")
-    print(f"{'case':34s} {'RTF':>7s} {'x nominal':>9s} {'coords':>6s} {'steps/rev':>9s} {'rhs/rev':>8s} "
-          f"{'us/step':>8s}")
+          f"{res['rounds']} rounds, NUMBA_NUM_THREADS={res['numba_threads']}, load average "
+          f"{res['load_average']:.1f} on {os.cpu_count()} cores")
+    print(f"{'case':34s} {'RTF':>6s} {'x nom.':>6s} {'CPU RTF':>7s} {'x nom.':>6s} {'paired':>6s} "
+          f"{'coords':>6s} {'steps/rev':>9s} {'rhs/rev':>7s} {'CPU us/step':>11s}")
     for r in res["cases"]:
-        print(f"{r['case']:34s} {r['rtf']:7.1f} {r['ratio_to_nominal']:9.2f} {r['lateral_coordinates']:6d} "
-              f"{r['steps_per_rev']:9.1f} {r['rhs_per_rev']:8.1f} {r['us_per_step']:8.2f}")
-    verdict = "meets" if res["meets"] else "MISSES"
-    print(f"crack + flexible stator: {res['faults_ratio']:.2f}x the nominal RTF; {verdict} the "
-          f"{res['required_ratio']:g}x requirement (faults cost <= 20 %)")
+        print(f"{r['case']:34s} {r['rtf']:6.1f} {r['ratio_to_nominal']:6.2f} {r['cpu_rtf']:7.1f} "
+              f"{r['cpu_ratio_to_nominal']:6.2f} {r['paired_cpu_ratio_median']:6.2f} "
+              f"{r['lateral_coordinates']:6d} {r['steps_per_rev']:9.1f} {r['rhs_per_rev']:7.1f} "
+              f"{r['cpu_us_per_step']:11.2f}")
+    print("(x nom.: best-of-rounds ratio to the nominal case; paired: median over rounds of the CPU-time "
+          "ratio to that round's nominal run)")
+    for what, ratio in (("RTF", res["faults_ratio"]), ("CPU RTF", res["faults_cpu_ratio"]),
+                        ("CPU time, paired median", res["faults_paired_cpu_ratio"])):
+        verdict = "meets" if ratio >= res["required_ratio"] else "MISSES"
+        print(f"crack + flexible stator: {ratio:.2f}x the nominal {what}; {verdict} the "
+              f"{res['required_ratio']:g}x requirement (faults cost <= 20 %)")
     return 0
 
 
