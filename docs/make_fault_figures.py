@@ -55,7 +55,8 @@ CASES = (
          "2.0:disk2.eccentricity=1.5e-3", settle_s=3.0),
     Case("preload", "Radial preload 100 N along +x on both journals: bearing 1", 3000.0, 2,
          ("bearing1.preload_n=100", "bearing2.preload_n=100")),
-    Case("crack", "Breathing crack, element 8, β = 0.3, at half the first critical: Disk 1", 1310.0, 8,
+    Case("crack", "Breathing crack, element 8, β = 0.3, at its 2X resonance (half the 1X peak): Disk 1",
+         1780.0, 8,
          ("crack.element=8", "crack.stiffness_loss=0.3")),
 )
 
