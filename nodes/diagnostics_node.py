@@ -33,7 +33,6 @@ from nodes import convert, topics
 from nodes.spin import run_node
 from rotor_rig.config import load_config
 from rotor_rig.diagnostics import Features, Monitor
-from rotor_rig.diagnostics.tracker import EventTracker
 from rotor_rig.errors import ConfigError
 from rotor_rig.recording import monitor_config
 
@@ -42,9 +41,12 @@ SUBSCRIBER_DEPTH = 1000  # deep reader queues: a busy monitor must not lose bloc
 # analysed and never reads them back, so it keeps few: the library's default (100 000, for offline use) at
 # ~4 kB a revolution (8 channels) grew the node by ~12 MiB per minute at 3000 rpm until the cap, ~0.4 GiB.
 LIVE_HISTORY = 100
-# Probe blocks wait for the keyphasor pulse after them at most this long (s, wall time), checked this often.
+# Probe blocks wait for the keyphasor pulse after them; once no pulse has come for HOLD_S (s, wall time) the
+# pulses are taken as stopped and a block held that long goes in without its pulse. Checked every
+# HOLD_CHECK_S; at most MAX_HELD blocks wait (a reader queue's worth), the oldest go in beyond that.
 HOLD_S = 1.0
 HOLD_CHECK_S = 0.1
+MAX_HELD = SUBSCRIBER_DEPTH
 
 
 class DiagnosticsNode(Node):
@@ -60,7 +62,6 @@ class DiagnosticsNode(Node):
             raise ConfigError("diagnostics_period_s", self.period_s, "a period > 0 s (simulation time)")
         cfg = load_config(config_file or None, list(overrides))
         self.monitor = Monitor(replace(monitor_config(cfg), history=LIVE_HISTORY))
-        self.tracker = EventTracker()
         self.details: dict[tuple[str, str], str] = {}  # (probe, condition) -> detail of the open event
         self.t_data = -math.inf  # latest data time seen (s)
         self.next_status_s: float | None = None
@@ -74,6 +75,7 @@ class DiagnosticsNode(Node):
         # Probe blocks wait for the keyphasor stream (see `_release`); pulses and speeds go in at once.
         self.held: deque[tuple[float, float, object]] = deque()  # (block end t, wall time received, block)
         self.t_keyphasor = -math.inf  # latest pulse received (s, data time)
+        self.wall_keyphasor = time.monotonic()  # when it was received (s, wall time)
         # A wall-clock timer: the node runs on simulation time, which stands still while the rig is paused.
         self.create_timer(HOLD_CHECK_S, self._release, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info("monitoring /rig/probes, /rig/keyphasor and /rig/speed")
@@ -86,7 +88,7 @@ class DiagnosticsNode(Node):
             self.get_logger().info(f"probe blocks restarted at sample 0 after t = {self.t_data:.3f} s: "
                                    "restarting the monitor")
             self.monitor = Monitor(self.monitor.config)
-            self.tracker, self.details, self.next_status_s = EventTracker(), {}, None
+            self.details, self.next_status_s = {}, None
             self.t_data = -math.inf
         t_end = (block.first_sample_index + block.n_samples) / block.fs_hz
         self.held.append((t_end, time.monotonic(), block))
@@ -95,6 +97,7 @@ class DiagnosticsNode(Node):
     def _on_keyphasor(self, msg) -> None:
         t = convert.keyphasor_from_msg(msg)
         self.t_keyphasor = max(self.t_keyphasor, t)
+        self.wall_keyphasor = time.monotonic()
         self._after(self.monitor.feed_keyphasor(t), None)
         self._release()
 
@@ -104,11 +107,18 @@ class DiagnosticsNode(Node):
         The topics reach the node through separate readers: behind a backlog (a busy host, a fast-forward)
         the blocks can run seconds of data ahead of the pulses, and the monitor would declare every pulse
         it has not seen yet missing (a false sensor fault). A block is fed once a pulse after its end has
-        arrived, or after HOLD_S of wall time without one (a stopped machine, a real loss of the pulse).
+        arrived. While pulses keep coming it waits however far behind they are (a reader seconds late);
+        once none has come for HOLD_S, a block held that long goes in without (a stopped machine, a real
+        loss of the pulse), and the monitor judges the pulse missing.
         """
         now = time.monotonic()
-        while self.held and (self.held[0][0] <= self.t_keyphasor or now - self.held[0][1] >= HOLD_S):
-            t_end, _, block = self.held.popleft()
+        pulses_stopped = now - self.wall_keyphasor >= HOLD_S
+        while self.held:
+            t_end, t_wall, block = self.held[0]
+            if not (t_end <= self.t_keyphasor or (pulses_stopped and now - t_wall >= HOLD_S)
+                    or len(self.held) > MAX_HELD):
+                break
+            self.held.popleft()
             self._after(self.monitor.feed_block(block), t_end)
 
     def _on_speed(self, msg) -> None:
@@ -129,7 +139,7 @@ class DiagnosticsNode(Node):
         for f in features:
             self.pub[topics.FEATURES.name].publish(convert.revolution_features_to_msg(f))
             self.n_features += 1
-        changed = self.tracker.update(self.monitor.events)
+        changed = self.monitor.take_changes()
         for e, active in changed:
             self.pub[topics.EVENTS.name].publish(convert.condition_event_to_msg(e, active))
             self.n_events += 1

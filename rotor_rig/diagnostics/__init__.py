@@ -16,7 +16,6 @@ One idea per module:
 * :mod:`.levels`: alert / danger levels (ISO 20816-2, API 670);
 * :mod:`.sensor_faults`: block gaps, bad samples, lost keyphasor, low speed;
 * :mod:`.events`: `Features`, `Event` and the alarm `Latch`;
-* :mod:`.tracker`: `EventTracker`, what of `Monitor.events` is new since the last look.
 """
 
 from .events import CONDITIONS, Event, Features, Latch, PlaneFeatures, ProbeFeatures

@@ -238,6 +238,9 @@ class Monitor:
         self.config = MonitorConfig.from_rig() if config is None else config
         self._events: list[Event] = []
         self._open: dict[tuple[str, str], int] = {}
+        # (event, active) as events open and close, until `take_changes` hands them out: a live consumer
+        # learns what changed without re-scanning every event so far at each input.
+        self._changes: list[tuple[Event, bool]] = []
         self._features: deque[Features] = deque(maxlen=self.config.history)
         self._names: tuple[str, ...] | None = None
         self._angles: tuple[float, ...] = ()
@@ -276,8 +279,8 @@ class Monitor:
             return self._process()
         if gap > 0:
             t_a, t_b = self._next_k / self._fs, block.first_sample_index / self._fs
-            self._events.append(Event(condition="sensor_fault", probe="blocks", onset_s=t_a, clear_s=t_b,
-                                      value=float(gap), detail=f"gap of {gap} samples in the blocks"))
+            self._record(Event(condition="sensor_fault", probe="blocks", onset_s=t_a, clear_s=t_b,
+                               value=float(gap), detail=f"gap of {gap} samples in the blocks"), beside=True)
             if gap > self.config.max_gap_s * self._fs:
                 self._samples.restart(block.first_sample_index)
             else:
@@ -323,6 +326,17 @@ class Monitor:
         inputs were interleaved; an active one has ``clear_s`` None."""
         return tuple(sorted(self._events, key=lambda e: (e.onset_s, e.condition, e.probe, e.revolution)))
 
+    def take_changes(self) -> list[tuple[Event, bool]]:
+        """The events that opened (``True``) or closed (``False``) since the last call, in `events` order.
+
+        An event that opened and closed in between (an instantaneous sensor fault, say) comes twice, first
+        as active. What a live node publishes at each input, in time independent of how many events came
+        before.
+        """
+        out, self._changes = self._changes, []
+        out.sort(key=lambda c: (c[0].onset_s, c[0].condition, c[0].probe, c[0].revolution, not c[1]))
+        return out
+
     @property
     def features(self) -> tuple[Features, ...]:
         """The features of the last ``config.history`` analysed revolutions."""
@@ -362,21 +376,29 @@ class Monitor:
             self._planes[plane] = _Plane(plane, ix, iy, self.config)
             self._plane_nodes[plane] = int(block.nodes[ix]) if len(block.nodes) > ix else -1
 
-    def _record(self, event: Event) -> None:
-        """Log an event a detector or a sensor check raised (``clear_s`` None), cleared or reported whole."""
+    def _record(self, event: Event, beside: bool = False) -> None:
+        """Log an event a detector or a sensor check raised (``clear_s`` None), cleared or reported whole.
+
+        ``beside``: a whole event logged next to any open one of its kind (a dropped input, a gap), not
+        closing it.
+        """
         key = (event.condition, event.probe)
         if event.clear_s is None:
             self._open[key] = len(self._events)
             self._events.append(event)
-        elif key in self._open:
+            self._changes.append((event, True))
+            return
+        if key in self._open and not beside:
             self._events[self._open.pop(key)] = event
         else:
             self._events.append(event)
+            self._changes.append((event, True))
+        self._changes.append((event, False))
 
     def _instant(self, where: str, t_s: float, detail: str) -> None:
         """A sensor fault over at once (a dropped input), logged beside any fault of ``where`` still open."""
-        self._events.append(Event(condition="sensor_fault", probe=where, onset_s=t_s, clear_s=t_s,
-                                  detail=detail))
+        self._record(Event(condition="sensor_fault", probe=where, onset_s=t_s, clear_s=t_s, detail=detail),
+                     beside=True)
 
     def _raise_fault(self, where: str, t_s: float, detail: str, revolution: int = -1) -> None:
         if ("sensor_fault", where) not in self._open:

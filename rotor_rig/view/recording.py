@@ -74,12 +74,11 @@ def convert_recording(bag: Path, rrd: Path, cfg: RigConfig | None, *, diagnose: 
     settings = ViewSettings.from_config(cfg, **kw)
     rrd.parent.mkdir(parents=True, exist_ok=True)
     rec = rr.RecordingStream("rotor_rig", recording_id=f"rotor_rig:{bag.resolve()}")
-    monitor = tracker = None
+    monitor = None
     if diagnose:
         from rotor_rig.diagnostics import Monitor, MonitorConfig
-        from rotor_rig.diagnostics.tracker import EventTracker
 
-        monitor, tracker = Monitor(MonitorConfig.from_rig(cfg)), EventTracker()
+        monitor = Monitor(MonitorConfig.from_rig(cfg))
     n_msgs = 0
     blueprint_sent = False
     tmp = rrd.with_name(rrd.name + ".part")
@@ -103,7 +102,7 @@ def convert_recording(bag: Path, rrd: Path, cfg: RigConfig | None, *, diagnose: 
                     monitor.feed_keyphasor(item)
                 else:
                     monitor.feed_speed(item.t_s, item.speed_rpm)
-                for e, active in tracker.update(monitor.events):
+                for e, active in monitor.take_changes():
                     logger.feed_event(e, active)
         if not blueprint_sent:
             rec.send_blueprint(make_blueprint([]), make_active=True)

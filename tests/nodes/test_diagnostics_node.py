@@ -24,6 +24,7 @@ from rotor_rig_msgs.msg import ConditionEvent, RevolutionFeatures  # noqa: E402
 from std_srvs.srv import Trigger  # noqa: E402
 
 from nodes import topics  # noqa: E402
+from nodes.diagnostics_node import HOLD_S  # noqa: E402
 from tests.nodes._graph import REPO, call, has_subscriber, spin_until, start, stop  # noqa: E402
 
 PROFILE = "hold:3000:0.3,ramp:3800:1000"
@@ -130,7 +131,8 @@ def test_live_rub_diagnosis_matches_the_offline_diagnosis_of_the_bag(ros_env, tm
         # once its bag holds every block and event.
         assert stop(simulator) == 0
         # The blocks still on their way to this node are counted too, as the bag will hold them.
-        spin_until(node, _stable(lambda: len(features) + len(events) + n_blocks[0], 1.0), 30.0,
+        # Quiet for longer than a block may wait for its pulse (the last blocks have none after them).
+        spin_until(node, _stable(lambda: len(features) + len(events) + n_blocks[0], HOLD_S + 1.0), 30.0,
                    "the monitor to drain")
         assert stop(diag) == 0
         assert stop(speed) == 0
@@ -188,12 +190,11 @@ def test_diagnose_refuses_a_missing_or_corrupt_bag_with_one_line(tmp_path) -> No
     assert _diagnose(str(bad), "--set", "rub.clearance=-1").returncode == 2
 
 
-def test_event_messages_round_trip_and_the_tracker_reports_onsets_and_clears() -> None:
+def test_event_messages_round_trip() -> None:
     import math
 
     from nodes import convert
     from rotor_rig.diagnostics import Event
-    from rotor_rig.diagnostics.tracker import EventTracker
 
     active = Event("oil_whirl", "brg1", 1.25, None, 0.47, 60, 3e-6, "forward line at constant order")
     msg = convert.condition_event_to_msg(active, True)
@@ -203,13 +204,6 @@ def test_event_messages_round_trip_and_the_tracker_reports_onsets_and_clears() -
     msg = convert.condition_event_to_msg(cleared, False)
     assert not msg.active and math.isnan(msg.order) and math.isnan(msg.value)
     assert convert.condition_event_from_msg(msg) == cleared and convert.stamp_s(msg.header.stamp) == 0.75
-
-    tracker = EventTracker()
-    instant = Event("sensor_fault", "blocks", 0.1, 0.1, None, -1, None, "gap")
-    assert tracker.update((active, instant)) == [(active, True), (instant, True), (instant, False)]
-    assert tracker.update((active, instant)) == []
-    done = Event("oil_whirl", "brg1", 1.25, 2.0, 0.47, 60, 3e-6, "forward line at constant order")
-    assert tracker.update((done, instant)) == [(done, False)]
 
 
 def test_diagnose_recording_equals_any_other_feeding_of_the_same_data() -> None:
@@ -261,8 +255,9 @@ def test_diagnose_recording_equals_any_other_feeding_of_the_same_data() -> None:
 
 def test_blocks_ahead_of_their_keyphasor_pulses_raise_no_sensor_fault(ros_env, tmp_path) -> None:
     """Behind a backlog the node's probe reader can run seconds of data ahead of its keyphasor reader. The
-    node must hold the blocks until their pulses are in (a healthy steady run: no event at all), and feed a
-    block without its pulse only after a second of waiting (then the pulse is really missing)."""
+    node must hold the blocks until their pulses are in (a healthy steady run: no event at all), as long as
+    pulses keep coming, here for 3 HOLD_S (more than the monitor's 1-s allowance for late pulses); it feeds
+    a block without its pulse only once pulses have stopped for HOLD_S (then the pulse is really missing)."""
     from nodes import convert
     from rotor_rig.config import load_config
     from rotor_rig.model import build_model
@@ -274,8 +269,11 @@ def test_blocks_ahead_of_their_keyphasor_pulses_raise_no_sensor_fault(ros_env, t
     cfg = load_config()
     sim = Simulator(reduce_model(build_model(cfg)), SpeedProfile.constant(3000.0))
     setup = ProbeSetup.default(cfg)
-    blocks, pulses = [], []
-    for _ in range(150):  # 1.5 s of data in 10-ms blocks
+    blocks, pulses, speeds = [], [], []
+    for _ in range(300):  # 3 s of data in 10-ms blocks
+        speed = topics.SPEED.msgtype()  # the speed in force, so the monitor expects a pulse every 20 ms
+        speed.header.stamp, speed.speed_rpm = convert.time_msg(convert.s_to_ns(sim.t_s)), 3000.0
+        speeds.append(speed)
         chunk = sim.advance(0.01)
         blocks.append(convert.probe_block_to_msg(setup.block(sim, chunk)))
         pulses += [convert.keyphasor_to_msg(float(t)) for t in keyphasor_times(chunk)]
@@ -290,16 +288,19 @@ def test_blocks_ahead_of_their_keyphasor_pulses_raise_no_sensor_fault(ros_env, t
         node.create_subscription(RevolutionFeatures, topics.FEATURES.name, features.append, deep)
         probes = node.create_publisher(topics.PROBES.msgtype, topics.PROBES.name, deep)
         kp = node.create_publisher(topics.KEYPHASOR.msgtype, topics.KEYPHASOR.name, deep)
+        speed = node.create_publisher(topics.SPEED.msgtype, topics.SPEED.name, deep)
         spin_until(node, lambda: all(has_subscriber(node, t.name, "rig_diagnostics")
-                                     for t in (topics.PROBES, topics.KEYPHASOR)), 30.0,
+                                     for t in (topics.PROBES, topics.KEYPHASOR, topics.SPEED)), 30.0,
                    "the monitor's subscriptions", [diag])
-        spin_until(node, lambda: probes.get_subscription_count() and kp.get_subscription_count(), 10.0,
+        spin_until(node, lambda: all(p.get_subscription_count() for p in (probes, kp, speed)), 10.0,
                    "the monitor's readers to match", [diag])
-        for b in blocks:  # every block first, 1.5 s of data ahead of the first pulse
+        for s, b in zip(speeds, blocks, strict=True):  # every block first, 3 s of data ahead of the pulses
+            speed.publish(s)
             probes.publish(b)
         time.sleep(0.3)
-        for p in pulses:
+        for p in pulses:  # a reader that lags and catches up slowly: the last block waits 3 HOLD_S + 0.3 s
             kp.publish(p)
+            time.sleep(3 * HOLD_S / len(pulses))
         n_revs = len(pulses) - 1
         spin_until(node, lambda: len(features) >= n_revs - 2, 30.0, "the revolutions' features", [diag])
         spin_until(node, _stable(lambda: len(events) + len(features), 1.5), 10.0, "the node to go quiet",

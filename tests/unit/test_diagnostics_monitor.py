@@ -146,6 +146,44 @@ def test_chunking_invariance() -> None:
     assert [e for e in c.events if e.probe != "keyphasor"] == [e for e in a.events if e.probe != "keyphasor"]
 
 
+def _snapshot_diff(before: dict, events: tuple) -> list:
+    """What changed between two looks at every event (the re-scan `take_changes` saves a live node)."""
+    out = []
+    for e in events:
+        k = (e.condition, e.probe, e.onset_s, e.revolution)
+        was = before.get(k)
+        if was is None:
+            out.append((e, True))
+        if (was is None or was) and not e.active:
+            out.append((e, False))
+        before[k] = e.active
+    return out
+
+
+def test_changes_are_what_a_rescan_of_the_events_finds() -> None:
+    blk, kp = _eventful_block()
+    blocks = blk.split(256)
+    blocks = blocks[:20] + blocks[24:30] + [blocks[25]] + blocks[30:]  # a gap, an out-of-order block
+    speeds = [(t, 0.0 if 0.3 <= t < 0.35 else v) for t, v in SPEEDS]
+    m, seen, n = Monitor(MonitorConfig()), {}, 0
+    kp, sp = list(kp), sorted(speeds)
+    inputs = []
+    for b in blocks:  # as `feed` interleaves them, one input at a time
+        t_end = (b.first_sample_index + b.n_samples) / b.fs_hz
+        while sp and sp[0][0] < t_end:
+            inputs.append((m.feed_speed, sp.pop(0)))
+        inputs.append((m.feed_block, (b,)))
+        while kp and kp[0] < t_end:
+            inputs.append((m.feed_keyphasor, (kp.pop(0),)))
+    for fn, args in inputs:
+        fn(*args)
+        changes = m.take_changes()
+        assert changes == _snapshot_diff(seen, m.events)
+        n += len(changes)
+    assert m.take_changes() == []
+    assert n >= 10 and {e.probe for e in m.events if e.condition == "sensor_fault"} >= {"blocks", "speed"}
+
+
 # -- the real simulator ---------------------------------------------------------------------------------
 
 
