@@ -25,6 +25,8 @@ from .reduction import craig_bampton
 
 # The crack's 8 lateral element DOFs, in this order: node e then node e + 1, each (x, y, θx, θy).
 CRACK_DOFS = (X, Y, THX, THY)
+# Of those 8, the (x, θy) of both nodes: the x–z bending plane, where Kb sits in K0 + Kc.
+CRACK_BENDING = (0, 3, 4, 7)
 
 
 @dataclass(frozen=True)
@@ -197,6 +199,16 @@ def crack_plane_stiffness(model: RotorModel) -> np.ndarray:
     B = Ls.T @ Kb @ Ls
     C = Lc.T @ Kb @ Ls + Ls.T @ Kb @ Lc
     return np.stack([(A + B) / 2, (A - B) / 2, C / 2])
+
+
+def crack_bending_block(crack_stiffness: np.ndarray) -> np.ndarray:
+    """Kb (4 × 4) of [K0, Kc, Ks] (`crack_plane_stiffness`), for the kernel's factored product Lᵀ Kb L q.
+
+    K0 + Kc = Lcᵀ Kb Lc, and Lc picks (x, θy) at both nodes: its rows and columns 0, 3, 4, 7 are Kb. Zeros
+    without a crack. A writable C-ordered copy (numba compiles a read-only array as another type).
+    """
+    k = np.asarray(crack_stiffness, dtype=float)
+    return np.ascontiguousarray((k[0] + k[1])[np.ix_(CRACK_BENDING, CRACK_BENDING)])
 
 
 def crack_open_angle(model: RotorModel) -> float:

@@ -14,10 +14,10 @@ F_b stacks the journal forces of the two bearings (film plus preload), the rub f
 flexible stator, the rub reaction plus the support's pull towards its rest position on the stator's own
 coordinates (8 components) acting on the coordinates ``bidx``; the rub law sees the rotor's position relative
 to the stator (offset, or moving). A crack adds β f(φ) K_ξ(φ + γ) q_c on the cracked element's boundary
-coordinates ``cidx`` (MODEL.md §16.6), through ``CB``. The torsional modes are driven one-way by the rub
-friction torque M_z (MODEL.md §6.4) and never feed back, so they are not part of the stiff Rosenbrock system:
-each mode is advanced exactly over every accepted step with M_z interpolated linearly between the step ends
-(`torsion_step`).
+coordinates ``cidx`` (MODEL.md §16.6), through ``CB``; ``KB`` is the element's bending block (`crack_force`).
+The torsional modes are driven one-way by the rub friction torque M_z (MODEL.md §6.4) and never feed back, so
+they are not part of the stiff Rosenbrock system: each mode is advanced exactly over every accepted step with
+M_z interpolated linearly between the step ends (`torsion_step`).
 """
 
 from __future__ import annotations
@@ -179,27 +179,71 @@ def boundary_forces(qb, vb, omega, fp, out):
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def crack_matrix(phi, CK, fp, S, dS, with_derivative):
-    """S = β f K_ξ of the open crack at shaft phase φ (and dS/dφ), MODEL.md §16.6.
+def crack_phase(phi, fp):
+    """(cos θ, sin θ, β f, β df/dθ) of the crack at shaft phase φ, MODEL.md §16.6.
 
     The crack normal ξ sits at θ = φ + γ; breathing opens it by f = (1 + cos(θ − θ_open))/2 (Mayes & Davies),
-    θ_open the tension side of the element's static bending (`ReducedModel.crack_open_angle_rad`);
-    K_ξ = K0 + cos 2θ Kc + sin 2θ Ks.
+    θ_open the tension side of the element's static bending (`ReducedModel.crack_open_angle_rad`).
     """
     th = phi + fp[FP_CRACK_GAMMA]
-    c2 = np.cos(2.0 * th)
-    s2 = np.sin(2.0 * th)
     psi = th - fp[FP_CRACK_OPEN]
     beta = fp[FP_CRACK_LOSS]
-    f = 0.5 * (1.0 + np.cos(psi))
-    df = -0.5 * np.sin(psi)
-    for i in range(8):
-        for j in range(8):
-            k = CK[0, i, j] + c2 * CK[1, i, j] + s2 * CK[2, i, j]
-            S[i, j] = beta * f * k
-            if with_derivative:
-                dk = 2.0 * (c2 * CK[2, i, j] - s2 * CK[1, i, j])
-                dS[i, j] = beta * (df * k + f * dk)
+    return np.cos(th), np.sin(th), 0.5 * beta * (1.0 + np.cos(psi)), -0.5 * beta * np.sin(psi)
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def crack_force(phi, KB, fp, z, cidx, out, dout, with_derivative):
+    """The crack's force β f K_ξ q_c on its 8 element coordinates (into ``out``) and, ``with_derivative``,
+    its rate per radian of shaft phase (into ``dout``), MODEL.md §16.6.
+
+    K_ξ = Lᵀ Kb L (`ReducedModel.crack_stiffness`): L(θ) maps the element's (x, y, θx, θy) at both nodes to
+    the bending in the plane of the crack normal, u = cos θ x + sin θ y and u' = cos θ θy − sin θ θx, and
+    ``KB`` is the element's 4 × 4 bending block Kb. Applied as L, Kb, Lᵀ in turn (about 40 operations, not the
+    192 of the expanded 8 × 8 matrix).
+    """
+    c, s, bf, dbf = crack_phase(phi, fp)
+    w0 = c * z[cidx[0]] + s * z[cidx[1]]
+    w1 = c * z[cidx[3]] - s * z[cidx[2]]
+    w2 = c * z[cidx[4]] + s * z[cidx[5]]
+    w3 = c * z[cidx[7]] - s * z[cidx[6]]
+    g = (KB[0, 0] * w0 + KB[0, 1] * w1 + KB[0, 2] * w2 + KB[0, 3] * w3,
+         KB[1, 0] * w0 + KB[1, 1] * w1 + KB[1, 2] * w2 + KB[1, 3] * w3,
+         KB[2, 0] * w0 + KB[2, 1] * w1 + KB[2, 2] * w2 + KB[2, 3] * w3,
+         KB[3, 0] * w0 + KB[3, 1] * w1 + KB[3, 2] * w2 + KB[3, 3] * w3)
+    for k in range(2):
+        u, du = g[2 * k], g[2 * k + 1]
+        out[4 * k] = bf * c * u
+        out[4 * k + 1] = bf * s * u
+        out[4 * k + 2] = -bf * s * du
+        out[4 * k + 3] = bf * c * du
+    if with_derivative:
+        # d/dθ (f Lᵀ Kb L q) = f' Lᵀ Kb L q + f (L'ᵀ Kb L q + Lᵀ Kb L' q), L' = dL/dθ.
+        p0 = -s * z[cidx[0]] + c * z[cidx[1]]
+        p1 = -s * z[cidx[3]] - c * z[cidx[2]]
+        p2 = -s * z[cidx[4]] + c * z[cidx[5]]
+        p3 = -s * z[cidx[7]] - c * z[cidx[6]]
+        for k in range(2):
+            u, du = g[2 * k], g[2 * k + 1]
+            a, b = 2 * k, 2 * k + 1
+            gp = KB[a, 0] * p0 + KB[a, 1] * p1 + KB[a, 2] * p2 + KB[a, 3] * p3
+            dgp = KB[b, 0] * p0 + KB[b, 1] * p1 + KB[b, 2] * p2 + KB[b, 3] * p3
+            dout[4 * k] = dbf * c * u + bf * (-s * u + c * gp)
+            dout[4 * k + 1] = dbf * s * u + bf * (c * u + s * gp)
+            dout[4 * k + 2] = -dbf * s * du + bf * (-c * du - s * dgp)
+            dout[4 * k + 3] = dbf * c * du + bf * (-s * du + c * dgp)
+
+
+@njit(cache=True, fastmath=FASTMATH)
+def crack_stiffness_rows(phi, KB, fp, M):
+    """M[:4] = β f Kb L(θ) (4 × 8), so that the crack's stiffness β f Lᵀ Kb L is the product of Lᵀ and M."""
+    c, s, bf, _ = crack_phase(phi, fp)
+    for a in range(4):
+        for k in range(2):
+            u, du = bf * KB[a, 2 * k], bf * KB[a, 2 * k + 1]
+            M[a, 4 * k] = c * u
+            M[a, 4 * k + 1] = s * u
+            M[a, 4 * k + 2] = -s * du
+            M[a, 4 * k + 3] = c * du
 
 
 @njit(cache=True, fastmath=FASTMATH)
@@ -213,11 +257,10 @@ def linear_matrix(AK, AC, AG, omega, AB):
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def rhs(t, z, dz, AB, om_ref, AG, BB, f0, P, bidx, fp, kt, kw, kphi, qb, vb, fb, cidx, CK, CB, S):
+def rhs(t, z, dz, AB, om_ref, AG, BB, f0, P, bidx, fp, kt, kw, kphi, qb, vb, fb, cidx, KB, CB):
     """dz/dt of the lateral model at time t (writes into dz) and the rub torque M_z.
 
-    ``AB = linear_matrix(..., om_ref)``; off ``om_ref`` (inside a ramp step) Ω AG is corrected. ``S``
-    (8 × 8) is work space for the crack.
+    ``AB = linear_matrix(..., om_ref)``; off ``om_ref`` (inside a ramp step) Ω AG is corrected.
     """
     n = AB.shape[0]
     nz = 2 * n
@@ -254,12 +297,7 @@ def rhs(t, z, dz, AB, om_ref, AG, BB, f0, P, bidx, fp, kt, kw, kphi, qb, vb, fb,
     for i in range(n):
         dz[n + i] += ac * P[i, 0] + as_ * P[i, 1]
     if fp[FP_CRACK_ON] != 0.0:
-        crack_matrix(phi, CK, fp, S, S, False)
-        for r in range(8):
-            f = 0.0
-            for j in range(8):
-                f += S[r, j] * z[cidx[j]]
-            fb[r] = f  # fb is free again: the crack's force on its 8 DOFs
+        crack_force(phi, KB, fp, z, cidx, fb, fb, False)  # fb is free again: the crack's force on its 8 DOFs
         for i in range(n):
             acc = 0.0
             for r in range(8):
@@ -431,7 +469,7 @@ def _emit(zp, fzp, z, fz, tqp, tqdp, tq, tqd, ta_p, ta, h, theta, out, row):
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def advance(z, fz, zp, fzp, tors, ts, ist, AK, AC, AG, BB, f0, P, bidx, fp, cidx, CK, CB, tw2, tc, tg,
+def advance(z, fz, zp, fzp, tors, ts, ist, AK, AC, AG, BB, f0, P, bidx, fp, cidx, KB, CB, tw2, tc, tg,
             kt, kw, kphi, tab_a, tab_c, tab_m, tab_e, tab_alpha, tab_gi, tab_newf, gamma, elo, scale,
             fs, sample_end, out, kp_t, kp_z, stats):
     """Integrate until every output sample with index < sample_end has been produced.
@@ -471,8 +509,8 @@ def advance(z, fz, zp, fzp, tors, ts, ist, AK, AC, AG, BB, f0, P, bidx, fp, cidx
     qb = np.empty(N_FORCES)
     vb = np.empty(N_FORCES)
     fb = np.empty(N_FORCES)
-    S = np.empty((8, 8))
-    dS = np.empty((8, 8))
+    S = np.empty((4, 8))  # the crack's β f Kb L (`crack_stiffness_rows`)
+    dfc = np.empty(8)  # its force's rate per radian of shaft phase
     crack = fp[FP_CRACK_ON] != 0.0
     flex = fp[FP_STATOR_FLEX] != 0.0
     dfq = np.empty((3, 2, 2))
@@ -513,8 +551,11 @@ def advance(z, fz, zp, fzp, tors, ts, ist, AK, AC, AG, BB, f0, P, bidx, fp, cidx
         gather(z, n, bidx, qb, vb)
         boundary_jacobian(omega, qb, vb, fp, dfq, dfv, dfw, domega != 0.0)
         linear_matrix(AK, AC, AG, omega, AB)
+        cth = sth = 0.0  # the crack normal's direction (cos, sin)
         if crack:
-            crack_matrix(phi0, CK, fp, S, dS, True)
+            crack_stiffness_rows(phi0, KB, fp, S)
+            crack_force(phi0, KB, fp, z, cidx, fb, dfc, True)
+            cth, sth, _, _ = crack_phase(phi0, fp)
         for i in range(n):
             for j in range(n):
                 Jq[i, j] = -AB[i, j]
@@ -537,11 +578,13 @@ def advance(z, fz, zp, fzp, tors, ts, ist, AK, AC, AG, BB, f0, P, bidx, fp, cidx
                         Jq[i, bidx[6 + c]] -= jq
                         Jv[i, bidx[6 + c]] -= jv
             if crack:
+                # (CB Lᵀ)[i] then times β f Kb L: the crack's stiffness through its input columns.
+                l0 = cth * CB[i, 0] + sth * CB[i, 1]
+                l1 = cth * CB[i, 3] - sth * CB[i, 2]
+                l2 = cth * CB[i, 4] + sth * CB[i, 5]
+                l3 = cth * CB[i, 7] - sth * CB[i, 6]
                 for c in range(8):
-                    acc = 0.0
-                    for r in range(8):
-                        acc += CB[i, r] * S[r, c]
-                    Jq[i, cidx[c]] += acc
+                    Jq[i, cidx[c]] += l0 * S[0, c] + l1 * S[1, c] + l2 * S[2, c] + l3 * S[3, c]
         # ∂f/∂t at fixed state: the unbalance rotates, and on a ramp Ω̇ changes gyroscopics and film forces.
         for i in range(n):
             dfdt[i] = 0.0
@@ -560,10 +603,7 @@ def advance(z, fz, zp, fzp, tors, ts, ist, AK, AC, AG, BB, f0, P, bidx, fp, cidx
             if crack:
                 # The crack turns with the shaft: ∂/∂t (S q_c) = Ω dS/dφ q_c.
                 for r in range(8):
-                    f = 0.0
-                    for j in range(8):
-                        f += dS[r, j] * z[cidx[j]]
-                    acc += omega * CB[i, r] * f
+                    acc += omega * CB[i, r] * dfc[r]
             dfdt[n + i] = acc
         ramp3 = 3.0 if fp[FP_RAMP_TERM] != 0.0 else 2.0
         cs = np.cos(phi0)
@@ -599,7 +639,7 @@ def advance(z, fz, zp, fzp, tors, ts, ist, AK, AC, AG, BB, f0, P, bidx, fp, cidx
                             acc += tab_a[st, j] * K[j, i]
                         Y[i] = acc
                     rhs(t + tab_alpha[st] * h, Y, F, AB, omega, AG, BB, f0, P, bidx, fp, kt, kw, kphi, qb, vb,
-                        fb, cidx, CK, CB, S)
+                        fb, cidx, KB, CB)
                     ist[IS_FEVALS] += 1
                 for i in range(nz):
                     acc = F[i] + tab_gi[st] * h * dfdt[i]
@@ -642,8 +682,7 @@ def advance(z, fz, zp, fzp, tors, ts, ist, AK, AC, AG, BB, f0, P, bidx, fp, cidx
         t_new = t + h
         if t_knot < np.inf and t_new > t_knot - 1e-15 * max(1.0, t_knot):
             t_new = t_knot
-        mz1 = rhs(t_new, znew, F2, AB, omega, AG, BB, f0, P, bidx, fp, kt, kw, kphi, qb, vb, fb, cidx, CK, CB,
-                  S)
+        mz1 = rhs(t_new, znew, F2, AB, omega, AG, BB, f0, P, bidx, fp, kt, kw, kphi, qb, vb, fb, cidx, KB, CB)
         ist[IS_FEVALS] += 1
         for i in range(nz):
             zp[i] = z[i]

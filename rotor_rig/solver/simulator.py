@@ -20,7 +20,7 @@ from ..errors import ConfigError, DivergenceError
 from ..fe.assembly import X, Y, dof
 from ..forces.parameters import ForceParameters
 from ..linear import solve_with_prescribed, static_deflection
-from ..reduced_model import ReducedModel, rub_torque_input
+from ..reduced_model import ReducedModel, crack_bending_block, rub_torque_input
 from ..speed import RPM, SpeedProfile
 from . import kernel as kn
 from .tableaus import TABLEAUS
@@ -239,7 +239,7 @@ class Simulator:
         # Writable copies: numba compiles a read-only array as another type (a second compilation).
         self._crack_index = np.array(cidx if len(cidx) else np.zeros(8), dtype=np.int64)
         self._crack_input = np.ascontiguousarray(Minv @ Bc)
-        self._crack_stiffness = np.array(red.crack_stiffness, dtype=float, order="C")
+        self._crack_bending = crack_bending_block(red.crack_stiffness)
         self._gravity_accel = Minv @ red.f_gravity[lat]
         self._torsion_w2 = np.ascontiguousarray(np.diag(red.K[tor, tor]))
         self._torsion_c = np.ascontiguousarray(np.diag(red.C[tor, tor]))
@@ -354,7 +354,7 @@ class Simulator:
         return kn.rhs(t, z, dz, AB, om_ref, self._minv_g, self._minv_force_input, self._gravity_accel,
                       self._unbalance_input, self._bidx, self._kernel_params, p.knots_t, p.knots_omega,
                       p.knots_phase, np.empty(kn.N_FORCES), np.empty(kn.N_FORCES), np.empty(kn.N_FORCES),
-                      self._crack_index, self._crack_stiffness, self._crack_input, np.empty((8, 8)))
+                      self._crack_index, self._crack_bending, self._crack_input)
 
     # -- stepping --------------------------------------------------------------------------------------
     @property
@@ -452,7 +452,7 @@ class Simulator:
                 self._z, self._fz, self._zp, self._fzp, self._tors, self._step_control, self._counters,
                 self._minv_k, self._minv_c, self._minv_g, self._minv_force_input, self._gravity_accel,
                 self._unbalance_input, self._bidx, self._kernel_params, self._crack_index,
-                self._crack_stiffness, self._crack_input, self._torsion_w2, self._torsion_c,
+                self._crack_bending, self._crack_input, self._torsion_w2, self._torsion_c,
                 self._torsion_rub_input, p.knots_t, p.knots_omega, p.knots_phase, tab.a,
                 tab.c, tab.m, tab.e, tab.alpha, tab.gamma_i, tab.new_f, tab.gamma, tab.error_order,
                 self._scale, self.fs_hz, end, out[got:], kp_t[got_kp:], kp_z[got_kp:], self._stats)
