@@ -15,6 +15,7 @@ the start fault schedule (``faults`` or ``faults_file``, as the simulator's, rec
 from __future__ import annotations
 
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 from rclpy.node import Node
@@ -35,7 +36,8 @@ CHUNK_SIZE = 1 << 20
 
 
 class RecorderNode(Node):
-    """Subscribes with ``raw=True`` to each topic of `topics.RECORDED` (or the ``topics`` parameter)."""
+    """Subscribes with ``raw=True`` to each topic of `topics.RECORDED` (or the ``topics`` parameter), and to
+    ConditionEvents on each topic of ``event_topics`` (a detector node's own events)."""
 
     def __init__(self) -> None:
         super().__init__("rig_recorder")
@@ -48,6 +50,11 @@ class RecorderNode(Node):
         if unknown:
             raise ValueError(f"topics {unknown}: not rig topics; known are {sorted(known)}")
         selected = [known[n] for n in names] if names else list(topics.RECORDED)
+        extra = list(self.declare_parameter("event_topics", Parameter.Type.STRING_ARRAY).value or [])
+        for name in extra:
+            if not name.startswith("/") or name in {t.name for t in selected}:
+                raise ValueError(f"event_topics {name!r}: an absolute topic name not recorded already")
+            selected.append(replace(topics.EVENTS, name=name))
         machine = self._machine()
         self.writer = BagWriter(bag_dir, chunk_size=CHUNK_SIZE, metadata={CONFIG_RECORD: machine},
                                 custom_data={f"{CONFIG_RECORD}.{k}": v for k, v in machine.items()})
@@ -112,7 +119,29 @@ class RecorderNode(Node):
             self.get_logger().info(f"bag closed after {self.count} messages")
 
 
+M_MMAP_THRESHOLD = -3  # <malloc.h>
+MMAP_THRESHOLD_BYTES = 128 * 1024
+
+
+def return_large_buffers_at_once() -> None:
+    """Have glibc map every buffer of 128 KiB or more on its own, so that freeing it returns it to the OS.
+
+    A chunk closed or a commit builds several transient buffers of ~1 MiB (the chunk, its compressed copy,
+    the pending records, the summary). glibc serves the first from mmap, then raises its mmap threshold to
+    that size, so the later ones come from the heap, whose freed top is only trimmed now and then: the
+    recorder's RSS then swung between 83 and 98 MiB over an hour (a 60-minute soak, 2026-12-17) with no
+    leak behind it. A fixed threshold turns that off. Elsewhere than glibc nothing is done.
+    """
+    import ctypes
+
+    try:
+        ctypes.CDLL(None).mallopt(M_MMAP_THRESHOLD, MMAP_THRESHOLD_BYTES)
+    except (OSError, AttributeError):
+        pass
+
+
 def main(args: list[str] | None = None) -> int:
+    return_large_buffers_at_once()
     return run_node(RecorderNode, "rig_recorder", args)
 
 
