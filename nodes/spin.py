@@ -13,7 +13,6 @@ available a thread polls the parent pid instead.
 
 from __future__ import annotations
 
-import ctypes
 import os
 import signal
 import sys
@@ -27,10 +26,9 @@ from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 
-from nodes.supervisor import SUPERVISOR_PID_ENV
+from nodes.supervisor import SUPERVISOR_PID_ENV, set_pdeathsig
 from rotor_rig.errors import RotorRigError
 
-PR_SET_PDEATHSIG = 1  # <linux/prctl.h>
 PARENT_POLL_S = 0.5  # the fallback watch's poll period
 
 
@@ -44,20 +42,12 @@ def die_with_parent(name: str) -> bool:
     if not text.isdigit():
         return True  # not started by a supervisor (a test, a shell): nothing to follow
     parent = int(text)
-    if not _set_pdeathsig(signal.SIGTERM):
+    if not set_pdeathsig(signal.SIGTERM):
         threading.Thread(target=_watch_parent, args=(parent,), name="parent-watch", daemon=True).start()
     if os.getppid() != parent:
         print(f"{name}: the supervisor (pid {parent}) is gone: not starting", file=sys.stderr)
         return False
     return True
-
-
-def _set_pdeathsig(sig: int) -> bool:
-    try:
-        libc = ctypes.CDLL(None, use_errno=True)
-        return libc.prctl(PR_SET_PDEATHSIG, int(sig), 0, 0, 0) == 0
-    except (OSError, AttributeError):  # not Linux
-        return False
 
 
 def _watch_parent(parent: int) -> None:

@@ -18,7 +18,9 @@ Environment of the children: ``ROS_DOMAIN_ID`` from ``domain_id`` (else inherite
 
 from __future__ import annotations
 
+import ctypes
 import os
+import shlex
 import signal
 import subprocess
 import sys
@@ -29,9 +31,19 @@ from pathlib import Path
 from typing import IO
 
 STOP_TIMEOUT_S = 10.0
+PR_SET_PDEATHSIG = 1  # <linux/prctl.h>
 RECORDER = "rig_recorder"
 #: Environment variable naming the supervisor's pid, for `nodes.spin.run_node`'s parent-death check.
 SUPERVISOR_PID_ENV = "ROTOR_RIG_SUPERVISOR_PID"
+
+
+def set_pdeathsig(sig: int) -> bool:
+    """Ask the kernel for ``sig`` when this process's parent (thread) dies; False where prctl is missing."""
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        return libc.prctl(PR_SET_PDEATHSIG, int(sig), 0, 0, 0) == 0
+    except (OSError, AttributeError):  # not Linux
+        return False
 
 
 def ros_param(name: str, value: object) -> str:
@@ -132,6 +144,26 @@ class Supervisor:
             log.close()  # the caller stops the children already started
             raise
         child = Child(name, module, proc, log_path, log)
+        self.children.append(child)
+        return child
+
+    def start_command(self, name: str, command: str) -> Child:
+        """Start a user's command line (a detector node, say) in the rig's environment, logged like a node.
+
+        It is not one of our nodes, so it cannot follow the supervisor itself: the kernel sends it a SIGTERM
+        when the supervisor dies (set between fork and exec), and `stop` sends it a SIGINT like the others.
+        """
+        argv = shlex.split(command)
+        log_path = self.log_dir / f"{name}.log"
+        log = log_path.open("ab")
+        try:
+            proc = subprocess.Popen(argv, env=self.env, stdin=subprocess.DEVNULL, stdout=log,
+                                    stderr=subprocess.STDOUT, start_new_session=True,
+                                    preexec_fn=lambda: set_pdeathsig(signal.SIGTERM))
+        except BaseException:
+            log.close()
+            raise
+        child = Child(name, argv[0], proc, log_path, log)
         self.children.append(child)
         return child
 

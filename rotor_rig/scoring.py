@@ -45,7 +45,9 @@ need a window to clear). Revolutions convert to time at the speed there.
 * latency (revolutions) = (onset of the first matching alarm - episode start) × speed, clipped at 0, plus the
   revolutions the monitor needs after an alarm's onset before it raises it (``raise_delay_revs``: for rub the
   latch's ``n_on``, as an event's onset is the start of the first revolution of evidence), so that it is the
-  delay to the decision; reported as the median over detected required episodes without a deadline;
+  delay to the decision (for a detector's own events, ``rotor-rig score --events``, nothing is added: its
+  onset is taken as when it decided); reported as the median over detected required episodes without a
+  deadline;
 * an episode with a deadline (a crack on a run-up) is detected in time when its first matching alarm is
   raised (onset plus the raise delay) by the deadline; ``deadlines_met`` / ``deadline_episodes`` count them
   and its latency is left out of the median;
@@ -70,7 +72,8 @@ from .config import RigConfig, load_config
 from .errors import ConfigError, RotorRigError
 
 __all__ = ["Alarm", "ConditionScore", "Episode", "REQUIREMENTS", "SCORED", "load_config_over", "merge_alarms",
-           "raise_delays", "rub_episodes", "score_condition", "score_dir", "score_one", "summarise"]
+           "raise_delays", "rub_episodes", "run_name", "score_condition", "score_dir", "score_one",
+           "score_detector", "summarise", "truth_episodes"]
 
 SCORED = ("rub", "oil_whirl", "subharmonic", "unbalance_change", "preload", "crack", "sensor_fault")
 MERGE_REVS = 3.0
@@ -288,7 +291,23 @@ def score_run(*, events: Iterable[Any], truth_t_s: Sequence[float], truth_in_con
     tt = np.asarray(truth_t_s, dtype=float)
     t_end = float(t_end_s if t_end_s is not None else (tt[-1] if len(tt) else st[-1]))
     events = list(events)
-    eps = rub_episodes(tt, truth_in_contact, rpm_fn, chunk_s=chunk_s)
+    eps = truth_episodes(truth_t_s=tt, truth_in_contact=truth_in_contact, rpm_fn=rpm_fn,
+                         line_episodes=line_episodes, sensor_episodes=sensor_episodes,
+                         fault_episodes=fault_episodes, chunk_s=chunk_s)
+    out = {}
+    for c in SCORED:
+        alarms = merge_alarms(events, c, t_end, probe="keyphasor" if c == "sensor_fault" else None)
+        out[c] = score_condition(c, eps, alarms, rpm_fn, t_from_s=t_from_s, t_end_s=t_end,
+                                 raise_delay_revs=(raise_delay_revs or {}).get(c, 0.0))
+    return out
+
+
+def truth_episodes(*, truth_t_s: Sequence[float], truth_in_contact: Sequence[bool], rpm_fn: RpmFn,
+                   line_episodes: Iterable[dict] = (), sensor_episodes: Iterable[dict] = (),
+                   fault_episodes: Iterable[dict] = (), chunk_s: float = 0.01) -> list[Episode]:
+    """Every true episode of a run, as `score_run` matches alarms to them: rub from the per-chunk ground
+    truth, and the line, sensor and fault episodes of `rotor_rig.scenarios.TruthRecorder.truth`."""
+    eps = rub_episodes(np.asarray(truth_t_s, dtype=float), truth_in_contact, rpm_fn, chunk_s=chunk_s)
     for e in line_episodes:
         if e["condition"] == "line_transient":  # neither whirl nor subharmonic: an alarm of either is excused
             for c in ("oil_whirl", "subharmonic"):
@@ -302,12 +321,7 @@ def score_run(*, events: Iterable[Any], truth_t_s: Sequence[float], truth_in_con
         deadline = e.get("deadline_s")
         eps.append(Episode(e["condition"], float(e["onset_s"]), float(e["end_s"]), bool(e["required"]),
                            deadline_s=None if deadline is None else float(deadline)))
-    out = {}
-    for c in SCORED:
-        alarms = merge_alarms(events, c, t_end, probe="keyphasor" if c == "sensor_fault" else None)
-        out[c] = score_condition(c, eps, alarms, rpm_fn, t_from_s=t_from_s, t_end_s=t_end,
-                                 raise_delay_revs=(raise_delay_revs or {}).get(c, 0.0))
-    return out
+    return eps
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -359,15 +373,30 @@ def _scenario_doc(path: Path) -> dict[str, Any]:
                           ) from None
 
 
-def score_one(bag: Path, scenario_json: Path | None, *, config_file: Path | None = None,
-              overrides: tuple[str, ...] | list[str] = (), warn: Any = None) -> dict[str, Any]:
-    """Diagnose one bag offline and score it; the per-condition scores and what was diagnosed.
+def run_name(bag: Path, scenario_json: Path | None) -> str:
+    """The name a run is scored under: its scenario's, else its run directory's (``<run>/bag``), else its bag
+    directory's or ``.mcap`` file's."""
+    if scenario_json is not None:
+        return str(_scenario_doc(scenario_json)["scenario"]["name"])
+    if bag.is_file():
+        return bag.stem
+    return bag.parent.name if bag.name == "bag" else bag.name
 
-    The configuration: the bag's recorded one, else ``scenario.json``'s overrides, else the preset (after a
-    ``warn`` line); ``config_file`` and ``overrides`` on top.
+
+def score_one(bag: Path, scenario_json: Path | None, *, config_file: Path | None = None,
+              overrides: tuple[str, ...] | list[str] = (), warn: Any = None,
+              events: Sequence[Any] | None = None, events_topic: str | None = None) -> dict[str, Any]:
+    """Score one bag's events against its ground truth; the per-condition scores and the events scored.
+
+    ``events``: a detector's events (`rotor_rig.diagnostics.Event`, e.g. `read_events_file`);
+    ``events_topic``: the ConditionEvents a node published on that topic, as the bag recorded them
+    (`rotor_rig.recording.recorded_events`); by default
+    the bag is diagnosed offline by `rotor_rig.diagnostics.Monitor`, with the configuration the bag recorded
+    (else ``scenario.json``'s overrides, else the preset after a ``warn`` line), ``config_file`` and
+    ``overrides`` on top. The matching rules are the same either way (this module's docstring).
     """
     from .bag.rig import bag_config, read_machine
-    from .recording import diagnose_recording, read_recording
+    from .recording import diagnose_recording, monitor_config, read_recording, recorded_events
 
     doc = _scenario_doc(scenario_json) if scenario_json is not None else None
     try:
@@ -385,12 +414,18 @@ def score_one(bag: Path, scenario_json: Path | None, *, config_file: Path | None
         cfg = bag_config(rec.bag_dir, config_file, overrides, warn=warn)
     if doc is not None:
         truth = doc["truth"]
-        name, t_from = doc["scenario"]["name"], float(doc["scenario"]["score_from_s"])
+        t_from = float(doc["scenario"]["score_from_s"])
     else:
-        truth, name, t_from = {}, bag.name, 0.0
+        truth, t_from = {}, 0.0
+    name = run_name(bag, scenario_json)
     w0 = time.perf_counter()
-    mon = diagnose_recording(rec, cfg)
-    events = list(mon.events)
+    if events is None and events_topic is not None:
+        events = recorded_events(rec.bag_dir, events_topic)
+    if events is None:
+        events = list(diagnose_recording(rec, cfg).events)
+        delays = raise_delays(monitor_config(cfg))
+    else:  # a detector's onset is taken as when it decided: nothing is added to its latency
+        events, delays = list(events), {}
     if not len(rec.truth_t_s) and not len(rec.speed_t_s):
         raise ConfigError("path", str(bag), "a rig bag with /rig/ground_truth or /rig/speed messages")
     t_end = float(rec.truth_t_s[-1]) if len(rec.truth_t_s) else float(rec.speed_t_s[-1])
@@ -399,7 +434,7 @@ def score_one(bag: Path, scenario_json: Path | None, *, config_file: Path | None
                        line_episodes=truth.get("line_episodes", ()),
                        sensor_episodes=truth.get("sensor_episodes", ()),
                        fault_episodes=truth.get("fault_episodes", ()), t_from_s=t_from, t_end_s=t_end,
-                       raise_delay_revs=raise_delays(mon.config))
+                       raise_delay_revs=delays)
     wall = time.perf_counter() - w0
     return {"scenario": name, "bag": str(bag), "duration_s": t_end, "truth": truth.get("conditions", []),
             "description": doc["scenario"]["description"] if doc else "",
@@ -482,12 +517,31 @@ def _requirements(total: dict[str, ConditionScore], runs: list[dict[str, Any]]) 
 
 
 def score_dir(path: Path, log: Any = None, *, config_file: Path | None = None,
-              overrides: tuple[str, ...] | list[str] = (), warn: Any = None) -> dict[str, Any]:
-    """Score every run under ``path``: per run, per condition, the suite totals and the requirements."""
+              overrides: tuple[str, ...] | list[str] = (), warn: Any = None,
+              events: dict[str, Sequence[Any]] | None = None, events_topic: str | None = None
+              ) -> dict[str, Any]:
+    """Score every run under ``path``: per run, per condition, the suite totals and the requirements.
+
+    ``events``: a detector's events per run name (`run_name`; `read_events_file`) instead of our monitor's.
+    A name that is no run under ``path`` is a `ConfigError`; a run the mapping lacks is scored with no
+    events, after a ``warn`` line. ``events_topic``: each bag's recorded ConditionEvents on that topic.
+    """
     w0 = time.perf_counter()
+    found = [(bag, sj, run_name(bag, sj)) for bag, sj in _find_runs(path)]
+    if events is not None:
+        names = [n for _, _, n in found]
+        for n in events:
+            if n not in names:
+                raise ConfigError("--events", f"run {n!r}", f"a run under {path}: " + ", ".join(names))
+        missing = [n for n in names if n not in events]
+        if missing and warn is not None:
+            warn(f"no events given for {len(missing)} run(s), scored as a detector that raised none: "
+                 + ", ".join(missing))
     runs = []
-    for bag, sj in _find_runs(path):
-        r = score_one(bag, sj, config_file=config_file, overrides=overrides, warn=warn)
+    for bag, sj, name in found:
+        theirs = None if events is None else events.get(name, [])
+        r = score_one(bag, sj, config_file=config_file, overrides=overrides, warn=warn, events=theirs,
+                      events_topic=events_topic)
         runs.append(r)
         if log is not None:
             log(f"scored {r['scenario']} ({r['duration_s']:.0f} s of data in {r['wall_s']:.1f} s)")
@@ -495,3 +549,27 @@ def score_dir(path: Path, log: Any = None, *, config_file: Path | None = None,
     return {"runs": runs, "total": total, "requirements": _requirements(total, runs),
             "wall_s": time.perf_counter() - w0}
 
+
+def score_detector(path: Path, detector: Callable[[Any], Iterable[Any]], log: Any = None, *,
+                   warn: Any = None) -> dict[str, Any]:
+    """Run an offline ``detector`` over every run under ``path`` and score its events, as `score_dir`.
+
+    ``detector(signals)`` gets each run as `rotor_rig.recording.ProbeSignals` (`open_recording`: probe
+    channels, keyphasor, speed, design data, no ground truth) and returns its events: `Event` objects, or
+    dicts in the ``diagnose --json`` schema (`rotor_rig.diagnostics.event_io`). The result is `score_dir`'s:
+    per run, per condition, the totals and the requirements.
+    """
+    from .diagnostics import Event
+    from .diagnostics.event_io import event_from_json
+    from .recording import open_recording
+
+    events: dict[str, list[Any]] = {}
+    for bag, sj in _find_runs(Path(path)):
+        name = run_name(bag, sj)
+        found = detector(open_recording(bag))
+        events[name] = [e if isinstance(e, Event)
+                        else event_from_json(e, f"{name}: detector event {i + 1}", param="detector")
+                        for i, e in enumerate(found or ())]
+        if log is not None:
+            log(f"ran the detector on {name}: {len(events[name])} events")
+    return score_dir(Path(path), log=log, warn=warn, events=events)

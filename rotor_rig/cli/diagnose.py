@@ -45,6 +45,7 @@ def _num(v: float | None) -> float | None:
 def report(rec: Any, monitor: Any, revolutions: int) -> dict[str, Any]:
     """The JSON report of a diagnosed `RigRecording`."""
     from ..diagnostics import CONDITIONS
+    from ..diagnostics.event_io import event_to_json
 
     events = monitor.events
     counts = {c: sum(e.condition == c for e in events) for c in CONDITIONS}
@@ -63,14 +64,7 @@ def report(rec: Any, monitor: Any, revolutions: int) -> dict[str, Any]:
         "keyphasor_pulses": len(rec.keyphasor_s),
         "recorded_events": len(rec.events),  # what a live diagnostics node published into the bag
     }
-    return {"events": [event_json(e) for e in events], "summary": summary}
-
-
-def event_json(e: Any) -> dict[str, Any]:
-    """One `Event` as JSON: every field of ``ConditionEvent`` but ``active`` (NaN and None as null)."""
-    return {"condition": e.condition, "onset_s": e.onset_s, "clear_s": _num(e.clear_s),
-            "order": _num(e.order), "probe": e.probe, "revolution": int(e.revolution),
-            "value": _num(e.value), "detail": e.detail}
+    return {"events": [event_to_json(e) for e in events], "summary": summary}
 
 
 def table_lines(rep: dict[str, Any], monitor: Any) -> list[str]:

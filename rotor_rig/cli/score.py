@@ -2,11 +2,12 @@
 condition monitor offline on bags and score its events against the ground truth, `rotor_rig.scoring`).
 
 ``score`` takes a scenario directory (``scenario.json`` + ``bag/``), a run or bag directory, an ``.mcap``
-file, or a folder of scenario directories. The configuration of each run is the one recorded in its bag
-(`rotor_rig.bag.rig.bag_config`), else the overrides of its ``scenario.json`` (bags written before the bag
-carried its machine), else the preset with a warning; ``--config`` / ``--set`` apply on top. A
-``scenario.json`` that does not parse, or a bag without rig messages, is one line naming the file (exit 2).
-The reading and scoring of the bags is `rotor_rig.scoring.score_dir`; this module prints it.
+file, or a folder of scenario directories. It scores our monitor's events, or with ``--events FILE`` any
+detector's (`rotor_rig.diagnostics.event_io`), by the same rules. The configuration of each run is the one
+recorded in its bag (`rotor_rig.bag.rig.bag_config`), else the overrides of its ``scenario.json`` (bags
+written before the bag carried its machine), else the preset with a warning; ``--config`` / ``--set`` apply on
+top. A ``scenario.json`` that does not parse, or a bag without rig messages, is one line naming the file (exit
+2). The reading and scoring of the bags is `rotor_rig.scoring.score_dir`; this module prints it.
 
 ``scenarios`` takes no ``--config`` / ``--set``: each scenario defines its machine (the preset plus its own
 overrides), and its bag records it.
@@ -53,6 +54,16 @@ def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser)
                    help="a scenario directory (scenario.json + bag/), a bag directory, or a folder of "
                         "scenarios")
     p.add_argument("--json", action="store_true", help="print the scores as JSON")
+    p.add_argument("--events", type=Path, default=None, metavar="FILE",
+                   help="score these events (any detector's) instead of diagnosing the bags: a JSON object "
+                        "keyed by run name, each a list of events in the 'diagnose --json' schema "
+                        "(condition, onset_s, clear_s, probe, optional order, value), or JSON Lines with a "
+                        "'run' field")
+    p.add_argument("--from-bag", action="store_true",
+                   help="score the ConditionEvents a node published and the bag recorded (a detector node "
+                        "run with 'rotor-rig run --node'), instead of diagnosing the bags")
+    p.add_argument("--events-topic", default=None, metavar="T",
+                   help="with --from-bag: the topic of those events (default /rig/diagnostics/events)")
     p.set_defaults(func=score_bags)
 
 
@@ -137,7 +148,20 @@ def score_bags(args: argparse.Namespace, cfg: RigConfig) -> int:
     log = None if args.json else (lambda s: print(s, file=sys.stderr, flush=True))
     if not args.path.exists():
         raise ConfigError("path", str(args.path), "an existing bag, run or scenario directory, or .mcap file")
-    res = score_dir(args.path, log=log, config_file=args.config, overrides=args.overrides,
+    from ..recording import topics
+
+    if args.events is not None and args.from_bag:
+        raise ConfigError("--from-bag", True, "either --events FILE or --from-bag, not both")
+    if args.events_topic is not None and not args.from_bag:
+        raise ConfigError("--events-topic", args.events_topic, "used with --from-bag")
+    events = None
+    events_topic = (args.events_topic or topics.EVENTS) if args.from_bag else None
+    if args.events is not None:
+        from ..diagnostics.event_io import read_events_file
+
+        events = read_events_file(args.events)
+    res = score_dir(args.path, log=log, config_file=args.config, overrides=args.overrides, events=events,
+                    events_topic=events_topic,
                     warn=lambda text: print(f"rotor-rig score: warning: {text}", file=sys.stderr))
     if args.json:
         print(json.dumps(_jsonable(res), indent=2, default=float))

@@ -28,7 +28,8 @@ from rotor_rig.rig.stats import RigStats
 
 from . import decode, topics
 
-__all__ = ["STREAMED_TOPICS", "RigRecording", "read_recording", "recording_span_s", "stream_recording"]
+__all__ = ["STREAMED_TOPICS", "RigRecording", "read_recording", "recorded_events", "recording_span_s",
+           "schedule_in_force", "stream_recording"]
 
 #: What `stream_recording` yields by default: the topics the Rerun view shows.
 STREAMED_TOPICS = (topics.PROBES, topics.KEYPHASOR, topics.SPEED, topics.STATS, topics.EVENTS)
@@ -97,9 +98,7 @@ class RigRecording:
     def fault_schedule(self) -> FaultSchedule:
         """The fault schedule in force at the end of the recording's last run (its latest /rig/fault_schedule:
         start schedule plus live entries at their applied times); empty when the bag has none."""
-        if not self.fault_schedules:
-            return FaultSchedule.empty()
-        return max(self.fault_schedules, key=lambda r: (r.resets, r.sequence)).schedule
+        return schedule_in_force(self.fault_schedules)
 
     @property
     def duration_s(self) -> float:
@@ -110,11 +109,22 @@ class RigRecording:
         return (b.first_sample_index + b.n_samples - a.first_sample_index) / a.fs_hz
 
 
-class _Decoders:
-    """One `CdrDecoder` per (type, schema) met, compiled on first use; the rig's own type per topic only."""
+def schedule_in_force(readings: Iterable[decode.ScheduleReading]) -> FaultSchedule:
+    """The fault schedule in force at the end of a recording's last run, of its /rig/fault_schedule readings
+    (the latest run's latest), empty without any."""
+    readings = list(readings)
+    if not readings:
+        return FaultSchedule.empty()
+    return max(readings, key=lambda r: (r.resets, r.sequence)).schedule
 
-    def __init__(self, wanted: Iterable[str]) -> None:
-        self.wanted = {name: topics.TYPES[name] for name in wanted}
+
+class _Decoders:
+    """One `CdrDecoder` per (type, schema) met, compiled on first use; the rig's own type per topic only
+    (``wanted``: rig topic names, or a mapping of topic names to the type expected there)."""
+
+    def __init__(self, wanted: Iterable[str] | dict[str, str]) -> None:
+        self.wanted = (dict(wanted) if isinstance(wanted, dict)
+                       else {name: topics.TYPES[name] for name in wanted})
         self._compiled: dict[tuple[str, str], CdrDecoder] = {}
 
     def for_topic(self, topic: BagTopic) -> CdrDecoder | None:
@@ -227,6 +237,41 @@ def stream_recording(path: str | os.PathLike[str],
         yield name, _TO_LIBRARY[name](_decode(decoder, m.data, name, "", m.log_time_ns))
     if stream.error:
         raise RotorRigError(stream.error)
+
+
+def recorded_events(path: str | os.PathLike[str], topic: str = topics.EVENTS) -> list[Event]:
+    """The ConditionEvents recorded on ``topic`` (by default the rig's, /rig/diagnostics/events; any
+    detector node's), each in its last state, ordered as `Monitor.events` (as `RigRecording.events`).
+
+    Raises
+    ------
+    ConfigError
+        ``topic`` is not in the bag, or holds another type (naming the bag's ConditionEvent topics).
+    RotorRigError
+        No such recording, or a damaged one.
+    """
+    from rotor_rig.bag.reader import committed_counts
+    from rotor_rig.errors import ConfigError
+
+    bag = resolve_bag(path)
+    type_name = topics.TYPES[topics.EVENTS]
+    decoders = _Decoders({topic: type_name})
+    stream = BagStream(bag, topics=[topic])
+    last: dict[tuple, Event] = {}
+    for m in stream:
+        decoder = decoders.for_topic(m.topic)
+        if decoder is None:
+            raise ConfigError("--events-topic", topic, f"a topic of {type_name} messages (it holds "
+                                                       f"{m.topic.type_name} in {bag})")
+        e = decode.event_message(_decode(decoder, m.data, topic, f" of {bag}", m.log_time_ns)).event
+        last[(e.condition, e.probe, e.onset_s, e.revolution)] = e
+    if stream.error:
+        raise RotorRigError(stream.error)
+    counts = committed_counts(bag) if bag.is_dir() else {}
+    if not last and counts and topic not in counts:
+        raise ConfigError("--events-topic", topic, f"a topic recorded in {bag} (it has: "
+                          + ", ".join(sorted(counts)) + ")")
+    return sorted(last.values(), key=lambda e: (e.onset_s, e.condition, e.probe, e.revolution))
 
 
 def recording_span_s(path: str | os.PathLike[str]) -> float | None:

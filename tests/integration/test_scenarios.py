@@ -141,3 +141,151 @@ def test_each_fault_is_labelled_from_the_simulation_and_found_alone(scored):
                 assert s.latencies_revs and max(s.latencies_revs) <= 10.5, (name, s.latencies_revs)
     step = [e for e in scored["unbalance_small_3000"]["doc"]["truth"]["fault_episodes"]]
     assert [(e["condition"], e["onset_s"], e["end_s"]) for e in step] == [("unbalance_change", 4.0, 4.0)]
+
+
+# -- any detector's events (rotor-rig score --events) ------------------------------------------------------
+def _truth_events(r: dict, shift_revs: float = 0.0) -> list[dict]:
+    """One event per true episode of a scored run, in the diagnose --json schema, ``shift_revs`` late."""
+    from rotor_rig.scoring import truth_episodes
+
+    rec, tr = r["rec"], r["doc"]["truth"]
+
+    def rpm_fn(t):
+        return np.interp(t, rec.speed_t_s, rec.speed_rpm)
+
+    out = []
+    for ep in truth_episodes(truth_t_s=rec.truth_t_s, truth_in_contact=rec.truth_in_contact, rpm_fn=rpm_fn,
+                             line_episodes=tr["line_episodes"], sensor_episodes=tr["sensor_episodes"],
+                             fault_episodes=tr["fault_episodes"]):
+        dt = shift_revs * 60.0 / float(rpm_fn(ep.start_s))
+        out.append({"condition": ep.condition, "onset_s": ep.start_s + dt, "clear_s": ep.end_s + dt,
+                    "probe": "keyphasor" if ep.condition == "sensor_fault" else "disk2", "order": ep.order})
+    return out
+
+
+def _score_events(scored, events: dict) -> dict:
+    from rotor_rig.diagnostics.event_io import event_from_json
+    from rotor_rig.scoring import score_dir
+
+    root = next(iter(scored.values()))["bag"].parent.parent
+    theirs = {run: [event_from_json(d, f"{run} {i}") for i, d in enumerate(evs)]
+              for run, evs in events.items()}
+    return score_dir(root, events=theirs)
+
+
+def test_external_events_equal_to_the_truth_score_recall_and_precision_1(scored):
+    res = _score_events(scored, {CASES[n].name: _truth_events(r) for n, r in scored.items()})
+    conditions = [c for c, s in res["total"].items() if s.episodes]
+    assert {"rub", "sensor_fault", "unbalance_change", "preload", "crack", "oil_whirl"} <= set(conditions)
+    for c in conditions:
+        t = res["total"][c]
+        assert (t.recall, t.precision, t.alarms_false) == (1.0, 1.0, 0), (c, t)
+        assert all(abs(lat) < 1e-9 for lat in t.latencies_revs), (c, t.latencies_revs)
+
+
+def test_no_external_events_score_recall_0_and_shifted_onsets_add_latency(scored):
+    res = _score_events(scored, {CASES[n].name: [] for n in scored})
+    for c, t in res["total"].items():
+        assert t.detected == 0 and t.alarms_true == t.alarms_false == 0, c
+        assert t.recall in (None, 0.0), (c, t.recall)
+    assert res["total"]["rub"].recall == 0.0
+    r = scored["rub_light_4500"]
+    late = _score_events(scored, {CASES["rub_light_4500"].name: _truth_events(r, shift_revs=3.0)})
+    rub = next(x for x in late["runs"] if x["scenario"] == CASES["rub_light_4500"].name)["scores"]["rub"]
+    assert (rub.detected, rub.alarms_false) == (rub.episodes, 0) and rub.episodes >= 1
+    np.testing.assert_allclose(rub.latencies_revs, 3.0, atol=1e-6)
+
+
+def test_score_events_cli_reads_json_and_json_lines_and_refuses_bad_entries(scored, tmp_path):
+    import subprocess
+    import sys
+
+    root = next(iter(scored.values()))["bag"].parent.parent
+    name = CASES["rub_light_4500"].name
+    events = _truth_events(scored["rub_light_4500"])
+    doc = tmp_path / "events.json"
+    doc.write_text(json.dumps({name: events}))
+    lines = tmp_path / "events.jsonl"
+    lines.write_text("".join(json.dumps({"run": name, **e}) + "\n" for e in events))
+
+    def score(*args: str) -> subprocess.CompletedProcess:
+        return subprocess.run([sys.executable, "-m", "rotor_rig", "score", *args], capture_output=True,
+                              text=True, timeout=300, cwd=Path(__file__).resolve().parents[2])
+
+    a = score(str(root), "--events", str(doc), "--json")
+    b = score(str(root), "--events", str(lines), "--json")
+    assert a.returncode == b.returncode == 0, (a.stderr, b.stderr)
+    assert "no events given for" in a.stderr  # the other runs: scored as a detector that raised none
+    ja, jb = json.loads(a.stdout), json.loads(b.stdout)
+    assert ja["total"] == jb["total"]
+    run = next(x for x in ja["runs"] if x["scenario"] == name)
+    assert run["scores"]["rub"]["detected"] == run["scores"]["rub"]["episodes"] >= 1
+    bad = {"unknown run": json.dumps({"no_such_run": events}),
+           "unknown condition": json.dumps({name: [{**events[0], "condition": "wobble"}]}),
+           "no onset": json.dumps({name: [{k: v for k, v in events[0].items() if k != "onset_s"}]}),
+           "not JSON": "{" + json.dumps({"run": name, **events[0]}),
+           "no run field": json.dumps(events[0]) + "\n" + json.dumps(events[0])}
+    for what, text in bad.items():
+        f = tmp_path / "bad.json"
+        f.write_text(text)
+        out = score(str(root), "--events", str(f))
+        assert out.returncode == 2 and out.stdout == "", (what, out.stdout[-300:])
+        assert out.stderr.count("\n") == 1 and "--events" in out.stderr, (what, out.stderr)
+
+
+# -- offline detectors: the recording as arrays (rotor_rig.recording.open) and score_detector -------------
+def test_open_gives_the_bags_samples_as_arrays_and_the_truth_only_when_asked(scored):
+    from rotor_rig import recording
+    from rotor_rig.probes import reading_m
+
+    r = scored["crack_growth_heavy_2000"]
+    sig = recording.open(r["bag"])
+    ours = read_recording(r["bag"])
+    blocks = ours.blocks
+    k0 = blocks[0].first_sample_index
+    assert sig.truth is None and sig.data_m.flags.c_contiguous and sig.data_m.dtype == np.float64
+    assert sig.names == blocks[0].names and sig.fs_hz == blocks[0].fs_hz
+    np.testing.assert_array_equal(sig.data_m, np.concatenate([reading_m(b.data, b.units) for b in blocks], 1))
+    np.testing.assert_allclose(sig.t_s, (k0 + np.arange(sig.data_m.shape[1])) / sig.fs_hz, rtol=0, atol=0)
+    np.testing.assert_array_equal(sig.keyphasor_s, ours.keyphasor_s)
+    np.testing.assert_array_equal(sig.speed_rpm, ours.speed_rpm)
+    np.testing.assert_array_equal(sig.channel("disk2_y"), sig.data_m[sig.names.index("disk2_y")])
+    assert "disk2" in sig.planes
+    # Design data only: the crack (a build-time fault key) is not in it; the stator gap is.
+    assert CASES["crack_growth_heavy_2000"].config().crack.element > 0
+    assert sig.design.crack.element == 0 and sig.design.crack.stiffness_loss == 0.0
+    assert sig.design.rub.clearance == CASES["crack_growth_heavy_2000"].config().rub.clearance
+    told = recording.open(r["bag"], truth=True).truth
+    np.testing.assert_array_equal(told.t_s, ours.truth_t_s)
+    np.testing.assert_array_equal(told.in_contact, ours.truth_in_contact)
+    assert told.fault_schedule.text() == ours.fault_schedule.text()
+    assert told.labels == r["doc"]["truth"] and told.labels["conditions"] == ["crack"]
+    part = recording.open(r["bag"], start_s=1.25, end_s=2.5)
+    i = int(round(1.25 * sig.fs_hz)) - k0
+    np.testing.assert_array_equal(part.data_m, sig.data_m[:, i:i + int(round(1.25 * sig.fs_hz))])
+    assert part.t_s[0] == pytest.approx(1.25)
+    assert np.all((part.keyphasor_s >= 1.25) & (part.keyphasor_s < 2.5))
+
+
+def test_score_detector_runs_a_callable_on_every_run_without_the_truth(scored):
+    import importlib.util
+
+    from rotor_rig.scoring import score_detector
+
+    root = next(iter(scored.values()))["bag"].parent.parent
+    spec = importlib.util.spec_from_file_location("baseline_detector",
+                                                  Path(__file__).resolve().parents[2] / "examples"
+                                                  / "baseline_detector.py")
+    baseline = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(baseline)
+    seen = []
+
+    def detector(sig):
+        seen.append(sig.truth)
+        return baseline.detect(sig)
+
+    res = score_detector(root, detector)
+    assert len(seen) == len(scored) and all(t is None for t in seen)
+    assert len(res["runs"]) == len(scored)
+    kp = res["total"]["sensor_fault"]
+    assert (kp.detected, kp.episodes, kp.alarms_false) == (1, 1, 0)  # the dropped pulse, by interval

@@ -158,9 +158,9 @@ def test_live_rub_diagnosis_matches_the_offline_diagnosis_of_the_bag(ros_env, tm
                          env=ros_env, capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     offline = json.loads(out.stdout)
-    from rotor_rig.cli.diagnose import event_json
+    from rotor_rig.diagnostics.event_io import event_to_json
 
-    live = [event_json(e) for e in rec.events]  # every field, value, detail and revolution included
+    live = [event_to_json(e) for e in rec.events]  # every field, value, detail and revolution included
     assert offline["events"] == live
     received = {(e.condition, e.probe, e.onset_s, e.active) for e in events}  # what this node saw live
     assert received == {(e.condition, e.probe, e.onset_s, a) for e, a in rec.event_messages}

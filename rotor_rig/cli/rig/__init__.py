@@ -49,6 +49,13 @@ def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser)
                    help="also run the diagnostics node live (its events go into the bag); the summary's "
                         "diagnosis is always computed from the recording")
     add_faults_option(p)
+    p.add_argument("--node", action="append", default=[], metavar="COMMAND", dest="nodes",
+                   help="also start this command (a detector node, say) in the rig's ROS domain, stopped "
+                        "with the rig, its output in DIR/logs/ (repeatable); score the events it publishes "
+                        "with 'rotor-rig score DIR --from-bag'")
+    p.add_argument("--events-topic", action="append", default=[], metavar="T", dest="events_topics",
+                   help="also record the ConditionEvent messages on topic T (a detector node's own topic; "
+                        "/rig/diagnostics/events is always recorded; repeatable)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=run_rig_job)
 

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 from ...bag.reader import committed_counts
 from ...config import RigConfig
-from ...errors import RotorRigError
+from ...errors import ConfigError, RotorRigError
 from .._common import EXIT_ERROR, EXIT_INTERRUPTED, EXIT_OK, check_domain, fault_schedule
 from .options import check_profile, check_rtf, prepare_run_dir, profile_text, write_faults, write_profile
 from .ros import (
@@ -50,6 +50,8 @@ def run_rig_job(args: argparse.Namespace, cfg: RigConfig) -> int:
     text = profile_text(args.profile)
     duration = check_profile(text, cfg)
     faults = fault_schedule(args.faults, cfg)
+    user_nodes = check_node_commands(args.nodes)
+    event_topics = check_event_topics(args.events_topics)
     run_dir = prepare_run_dir(args.out, "--out")
     bag_dir = run_dir / "bag"
     sigterm_as_interrupt()
@@ -66,7 +68,12 @@ def run_rig_job(args: argparse.Namespace, cfg: RigConfig) -> int:
         common = node_params(args)
         # The simulator runs the start faults, the recorder stores them with the machine.
         with_faults = {**common, "faults_file": write_faults(run_dir, faults)} if faults else common
-        sup.start(RECORDER, MODULES[RECORDER], {**with_faults, "bag_dir": str(bag_dir), "use_sim_time": True})
+        recorder = {**with_faults, "bag_dir": str(bag_dir), "use_sim_time": True}
+        if event_topics:
+            recorder["event_topics"] = event_topics
+        sup.start(RECORDER, MODULES[RECORDER], recorder)
+        for name, command in user_nodes:
+            sup.start_command(name, command)
         awaited = [RECORDER]
         if args.live_diagnostics:
             sup.start(DIAGNOSTICS, MODULES[DIAGNOSTICS], common)
@@ -76,7 +83,7 @@ def run_rig_job(args: argparse.Namespace, cfg: RigConfig) -> int:
                                                   "start_paused": True, "chunk_s": CHUNK_S,
                                                   "stats_period_s": STATS_PERIOD_S,
                                                   "await_subscribers": awaited, "stop_at_s": duration})
-        _run_profile(rig, bag_dir, duration, rtf, timing)
+        _run_profile(rig, bag_dir, duration, rtf, timing, len(user_nodes))
         _drain(rig, bag_dir, duration)
         codes = sup.stop()
     except (KeyboardInterrupt, TerminatedError):
@@ -132,10 +139,42 @@ def run_rig_job(args: argparse.Namespace, cfg: RigConfig) -> int:
     return EXIT_OK
 
 
+def check_node_commands(commands: list[str]) -> list[tuple[str, str]]:
+    """``--node``: (process name, command) of each, ``user_node_1``, ...; a command that does not parse or
+    whose program is not found exits 2."""
+    import shlex
+    import shutil
+
+    out = []
+    for i, command in enumerate(commands, start=1):
+        try:
+            argv = shlex.split(command)
+        except ValueError as e:
+            raise ConfigError("--node", command, f"a command line ({e})") from None
+        if not argv or shutil.which(argv[0]) is None:
+            raise ConfigError("--node", command, "a command line whose program exists (on PATH or a path)")
+        out.append((f"user_node_{i}", command))
+    return out
+
+
+def check_event_topics(names: list[str]) -> list[str]:
+    """``--events-topic``: absolute ROS topic names (letters, digits, _ and /), not a rig topic."""
+    import re
+
+    from nodes import topics
+
+    rig = {t.name for t in topics.RECORDED}
+    for name in names:
+        if not re.fullmatch(r"(/[A-Za-z_][A-Za-z0-9_]*)+", name) or name in rig:
+            raise ConfigError("--events-topic", name, "an absolute topic name such as /my_detector/events, "
+                              "not a rig topic (those are recorded anyway)")
+    return list(dict.fromkeys(names))
+
+
 def _run_profile(rig: RigWatcher, bag_dir: Path, duration: float, rtf: float,
-                 timing: dict[str, float]) -> None:
-    """Wait for the rig, resume, follow the sim time to the profile's end (where the simulator pauses itself:
-    its ``stop_at_s``)."""
+                 timing: dict[str, float], user_nodes: int = 0) -> None:
+    """Wait for the rig (and the ``user_nodes`` more nodes of ``--node`` in the graph), resume, follow the
+    sim time to the profile's end (where the simulator pauses itself: its ``stop_at_s``)."""
     from std_srvs.srv import Trigger
 
     from nodes import topics
@@ -149,8 +188,13 @@ def _run_profile(rig: RigWatcher, bag_dir: Path, duration: float, rtf: float,
     need_pubs = {SIMULATOR: sim_pubs, SPEED: [topics.SPEED_TRAJECTORY.name]}
     state = {"missing": ["the graph"]}
 
+    ours = {node.get_name(), *MODULES}
+
     def ready() -> bool:
         state["missing"] = graph_gaps(node, need_subs, need_pubs, rig.clients)
+        others = [n for n, _ in node.get_node_names_and_namespaces() if n not in ours]
+        if len(others) < user_nodes:
+            state["missing"].append(f"the --node processes' nodes ({len(others)} of {user_nodes} up)")
         return not state["missing"]
 
     rig.spin_until(ready, READY_TIMEOUT_S, lambda: "the rig: " + ", ".join(state["missing"]))
