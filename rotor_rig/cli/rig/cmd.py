@@ -20,6 +20,7 @@ from .ros import RECORDER, SIMULATOR, SPEED, domain_text, ros_init
 
 
 RECORDER_GRACE_S = 5.0  # how long a command waits for a known recorder's subscription to match
+DISCOVERY_GRACE_S = 2.0  # how long a command waits for a recorder to show in the graph at all
 
 SERVICES = {"pause": "/rig/pause", "resume": "/rig/resume", "step": "/rig/step_chunks",
             "reset-sim": "/rig/reset"}
@@ -138,6 +139,7 @@ def command_matched(node: Any, pub: Any, topic: str, statuses: list[Any]) -> Cal
     from rclpy.node import NodeNameNonExistentError
 
     since: list[float] = []
+    ready: list[float] = []
 
     def recorder_seen() -> bool:
         try:
@@ -149,8 +151,11 @@ def command_matched(node: Any, pub: Any, topic: str, statuses: list[Any]) -> Cal
         n = pub.get_subscription_count()
         if n == 0 or n < node.count_subscribers(topic) or not statuses:
             return False
+        ready[:] = ready or [time.monotonic()]
         if RECORDER not in node.get_node_names():
-            return True
+            # Participants are discovered one by one: a recorder not seen yet may still be there (a command
+            # sent then was missing from the bag), so a rig without one is believed only after a while.
+            return time.monotonic() - ready[0] >= DISCOVERY_GRACE_S
         if any(i.node_name == RECORDER for i in node.get_subscriptions_info_by_topic(topic)):
             return True
         if not recorder_seen():
