@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 from pathlib import Path
 from typing import Any
@@ -38,14 +37,10 @@ def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser)
     p.set_defaults(func=diagnose_bag)
 
 
-def _num(v: float | None) -> float | None:
-    return None if v is None or not math.isfinite(v) else float(v)
-
-
 def report(rec: Any, monitor: Any, revolutions: int) -> dict[str, Any]:
     """The JSON report of a diagnosed `RigRecording`."""
     from ..diagnostics import CONDITIONS
-    from ..diagnostics.event_io import event_to_json
+    from ..diagnostics.event_io import event_to_json, json_number
 
     events = monitor.events
     counts = {c: sum(e.condition == c for e in events) for c in CONDITIONS}
@@ -54,7 +49,7 @@ def report(rec: Any, monitor: Any, revolutions: int) -> dict[str, Any]:
         "bag": str(rec.bag_dir),
         "revolutions_analysed": int(revolutions),
         "conditions": counts,
-        "sensor_faults": [{"probe": e.probe, "onset_s": e.onset_s, "clear_s": _num(e.clear_s),
+        "sensor_faults": [{"probe": e.probe, "onset_s": e.onset_s, "clear_s": json_number(e.clear_s),
                            "detail": e.detail} for e in events if e.condition == "sensor_fault"],
         "active_at_end": sum(e.active for e in events),
         "speed_min_rpm": float(speeds.min()) if len(speeds) else None,

@@ -21,20 +21,21 @@ from typing import Any
 from ..errors import ConfigError
 from .events import CONDITIONS, Event
 
-__all__ = ["event_from_json", "event_to_json", "read_events_file"]
+__all__ = ["event_from_json", "event_to_json", "json_number", "read_events_file"]
 
 PARAM = "--events"
 
 
-def _num(v: float | None) -> float | None:
+def json_number(v: float | None) -> float | None:
+    """A number for JSON: None for None and for NaN or an infinity."""
     return None if v is None or not math.isfinite(v) else float(v)
 
 
 def event_to_json(e: Event) -> dict[str, Any]:
     """One `Event` as JSON: every field of ``ConditionEvent`` but ``active`` (NaN and None as null)."""
-    return {"condition": e.condition, "onset_s": e.onset_s, "clear_s": _num(e.clear_s),
-            "order": _num(e.order), "probe": e.probe, "revolution": int(e.revolution),
-            "value": _num(e.value), "detail": e.detail}
+    return {"condition": e.condition, "onset_s": e.onset_s, "clear_s": json_number(e.clear_s),
+            "order": json_number(e.order), "probe": e.probe, "revolution": int(e.revolution),
+            "value": json_number(e.value), "detail": e.detail}
 
 
 def _number(d: dict[str, Any], key: str, where: str, param: str, *, optional: bool) -> float | None:

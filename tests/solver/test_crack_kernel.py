@@ -39,6 +39,17 @@ def _dense(red, fp: np.ndarray, phi: float) -> np.ndarray:
     return fp[kn.FP_CRACK_LOSS] * f * (K0 + math.cos(2 * theta) * Kc + math.sin(2 * theta) * Ks)
 
 
+def _plane_map(theta: float) -> np.ndarray:
+    """L(θ) (4 × 8): the element's (x, y, θx, θy) at both nodes to (u, u') in the crack normal's plane."""
+    c, s = math.cos(theta), math.sin(theta)
+    L = np.zeros((4, 8))
+    for node in range(2):
+        o = 4 * node
+        L[2 * node, o], L[2 * node, o + 1] = c, s  # u = cos θ x + sin θ y
+        L[2 * node + 1, o + 3], L[2 * node + 1, o + 2] = c, -s  # u' = cos θ θy − sin θ θx
+    return L
+
+
 @pytest.mark.parametrize("phi", [0.0, 0.4, 1.9, 3.3, 5.7])
 def test_factored_crack_force_and_rate_equal_the_expanded_matrix(cracked, phi: float) -> None:
     red = cracked
@@ -60,13 +71,7 @@ def test_factored_crack_force_and_rate_equal_the_expanded_matrix(cracked, phi: f
     # The Jacobian's factor: Lᵀ (β f Kb L) is the stiffness itself.
     M = np.empty((4, 8))
     kn.crack_stiffness_rows(phi, KB, fp, M)
-    theta = phi + fp[kn.FP_CRACK_GAMMA]
-    c, s = math.cos(theta), math.sin(theta)
-    L = np.zeros((4, 8))
-    for node in range(2):
-        o = 4 * node
-        L[2 * node, o], L[2 * node, o + 1] = c, s  # u = cos θ x + sin θ y
-        L[2 * node + 1, o + 3], L[2 * node + 1, o + 2] = c, -s  # u' = cos θ θy − sin θ θx
+    L = _plane_map(phi + fp[kn.FP_CRACK_GAMMA])
     dense = _dense(red, fp, phi)
     np.testing.assert_allclose(L.T @ M, dense, rtol=0, atol=1e-12 * np.abs(dense).max())
 
@@ -79,11 +84,6 @@ def test_bending_block_is_the_element_block_the_model_expands(cracked) -> None:
     np.testing.assert_allclose(Kb, Kb.T, rtol=1e-12)
     assert np.all(np.linalg.eigvalsh(Kb) > -1e-6 * np.abs(Kb).max())  # a free beam element: semi-definite
     theta = 0.7
-    c, s = math.cos(theta), math.sin(theta)
-    L = np.zeros((4, 8))
-    for node in range(2):
-        o = 4 * node
-        L[2 * node, o], L[2 * node, o + 1] = c, s
-        L[2 * node + 1, o + 3], L[2 * node + 1, o + 2] = c, -s
+    L = _plane_map(theta)
     np.testing.assert_allclose(L.T @ Kb @ L, K0 + math.cos(2 * theta) * Kc + math.sin(2 * theta) * Ks,
                                rtol=0, atol=1e-12 * np.abs(Kb).max())
