@@ -8,11 +8,11 @@ import threading
 import time
 import weakref
 import zlib
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import TracebackType
-from typing import Literal, Self
+from typing import Literal, Self, TypeVar
 
 import zstandard
 from mcap.opcode import Opcode
@@ -49,6 +49,7 @@ DEFAULT_QOS = QosProfile()
 
 _MESSAGE_HEADER = struct.Struct("<BQHIQQ")  # opcode, record length, channel, sequence, log time, publish time
 _MESSAGE_FIXED = 2 + 4 + 8 + 8
+_T = TypeVar("_T")
 
 
 @dataclass
@@ -79,7 +80,7 @@ class _ClosedChunk:
 @dataclass
 class _OpenChunk:
     records: bytearray = field(default_factory=bytearray)
-    index: dict[int, list[tuple[int, int]]] = field(default_factory=dict)
+    index: list[tuple[int, int, int]] = field(default_factory=list)  # (channel, log time, offset) per message
     start_ns: int = U64_MAX
     end_ns: int = 0
 
@@ -192,7 +193,7 @@ class BagWriter:
         self._last_commit = time.monotonic()
 
         # An RLock, so that close() called from a signal handler that interrupted write() does not
-        # deadlock; _busy tells it to leave the closing to the interrupted call (see _leave()).
+        # deadlock; _busy tells it to leave the closing to the interrupted call (see _guarded()).
         self._lock = threading.RLock()
         self._busy = 0
         self._close_requested = False
@@ -255,47 +256,7 @@ class BagWriter:
             The topic exists already, the type is unknown, or the writer is closed.
         """
         qos_list = [qos] if isinstance(qos, QosProfile) else list(qos)
-        self._enter("add_topic")
-        try:
-            if topic in self._topics:
-                raise BagError(f"topic {topic!r} is already in the bag (as {self._topics[topic].msgtype})")
-            definition = message_definition(msgtype)
-            schema_id = self._schema_ids.get(definition.msgtype)
-            if schema_id is None:
-                schema_id = len(self._schema_ids) + 1
-                schema = record(
-                    Schema(
-                        id=schema_id,
-                        name=definition.msgtype,
-                        encoding="ros2msg",
-                        data=definition.text.encode(),
-                    )
-                )
-                self._schema_ids[definition.msgtype] = schema_id
-                self._pending += schema
-                self._summary_schemas += schema
-            channel_id = len(self._topics) + 1
-            channel = record(
-                Channel(
-                    id=channel_id,
-                    topic=topic,
-                    message_encoding="cdr",
-                    schema_id=schema_id,
-                    metadata={
-                        "offered_qos_profiles": dump_yaml([q.to_dict() for q in qos_list]),
-                        "topic_type_hash": definition.type_hash,
-                    },
-                )
-            )
-            self._pending += channel
-            self._summary_channels += channel
-            entry = _Topic(channel_id, topic, definition.msgtype, definition.type_hash, tuple(qos_list))
-            self._topics[topic] = entry
-            self._by_id[channel_id] = entry
-            self._commit()
-            return channel_id
-        finally:
-            self._leave()
+        return self._guarded("add_topic", self._add_topic, topic, msgtype, tuple(qos_list))
 
     def write(
         self,
@@ -324,72 +285,18 @@ class BagWriter:
         BagError
             Unknown topic, a time outside [0, 2**64), a log time too far back, or the writer is closed.
         """
-        self._enter("write")
-        try:
-            entry = self._by_id.get(topic) if isinstance(topic, int) else self._topics.get(topic)
-            if entry is None:
-                known = ", ".join(repr(t) for t in self._topics) or "none"
-                raise BagError(f"unknown topic {topic!r}: add it with add_topic() first (known: {known})")
-            publish = log_time_ns if publish_time_ns is None else publish_time_ns
-            if not (0 <= log_time_ns <= U64_MAX and 0 <= publish <= U64_MAX):
-                raise BagError(
-                    f"{entry.topic}: times must be ints in [0, 2**64) ns, got {log_time_ns}, {publish}"
-                )
-            if (
-                self._max_backwards_ns is not None
-                and self._message_count
-                and log_time_ns < self._end_ns - self._max_backwards_ns
-            ):
-                raise BagError(
-                    f"{entry.topic}: log time {log_time_ns} ns is {(self._end_ns - log_time_ns) / 1e9:.3f} s"
-                    f" before the latest ({self._end_ns} ns); max_backwards_s allows "
-                    f"{self._max_backwards_ns / 1e9:g} s"
-                )
-            chunk = self._chunk
-            try:
-                header = _MESSAGE_HEADER.pack(
-                    Opcode.MESSAGE,
-                    _MESSAGE_FIXED + len(data),
-                    entry.channel_id,
-                    entry.sequence,
-                    log_time_ns,
-                    publish,
-                )
-            except struct.error:  # a float or other non-integer time
-                raise BagError(
-                    f"{entry.topic}: times must be ints (ns), got {log_time_ns!r}, {publish!r}"
-                ) from None
-            # The mutations follow, kept together so an interrupt leaves little half done.
-            offset = len(chunk.records)
-            chunk.records += header + data  # one statement: an interrupt cannot split a record
-            chunk.index.setdefault(entry.channel_id, []).append((log_time_ns, offset))
-            entry.sequence = (entry.sequence + 1) & 0xFFFFFFFF
-            entry.count += 1
-            self._message_count += 1
-            chunk.start_ns = min(chunk.start_ns, log_time_ns)
-            chunk.end_ns = max(chunk.end_ns, log_time_ns)
-            self._start_ns = min(self._start_ns, log_time_ns)
-            self._end_ns = max(self._end_ns, log_time_ns)
-            if len(chunk.records) >= self.chunk_size:
-                self._close_chunk()
-            if time.monotonic() - self._last_commit >= self.flush_interval_s:
-                self._commit()
-        finally:
-            self._leave()
+        self._guarded("write", self._write, topic, log_time_ns, data, publish_time_ns)
 
     def flush(self) -> None:
         """Commit now: everything written so far is in the file (and ``metadata.yaml``) when this returns."""
-        self._enter("flush")
-        try:
-            self._commit()
-        finally:
-            self._leave()
+        self._guarded("flush", self._commit)
 
     def close(self) -> None:
         """Commit and close; the bag is complete. A second call does nothing.
 
         Called from a signal handler that interrupted :meth:`write` (or another method) of this writer, it
-        only marks the writer for closing; the interrupted call closes it before it returns.
+        only marks the writer for closing; the interrupted call closes it before it returns. Interrupted
+        itself, it leaves the writer open, and the next call commits again.
         """
         with self._lock:
             if self._closed:
@@ -397,12 +304,12 @@ class BagWriter:
             if self._busy:
                 self._close_requested = True
                 return
-            self._closed = True
-            self._stop.set()
+            self._busy += 1
             try:
-                self._commit(final=True)
+                self._close_locked()
             finally:
-                self._file.close()
+                self._busy -= 1
+        # Not while holding the lock: the thread may be waiting for it.
         if self._thread.is_alive() and self._thread is not threading.current_thread():
             self._thread.join()
 
@@ -417,27 +324,148 @@ class BagWriter:
         return False
 
     # ------------------------------------------------------------------ internals
+    #
+    # Ctrl-C may land anywhere. CPython runs a Python signal handler (KeyboardInterrupt) only at a function
+    # call, a function's start or a backward jump, so each state change below is a run of statements with no
+    # call among them: a message, a closed chunk or a commit is either wholly in the writer's state or not
+    # at all, and close() run after the interrupt finds a consistent writer. The lock is only ever taken by
+    # ``with``, which an interrupt cannot leave held.
 
-    def _enter(self, what: str) -> None:
-        self._lock.acquire()
+    def _guarded(self, what: str, method: Callable[..., _T], *args: object) -> _T:
+        """Run ``method(*args)`` under the lock as the public call ``what``; a close() requested meanwhile
+        (by a signal handler that interrupted it) runs as it returns."""
+        with self._lock:
+            self._busy += 1
+            try:
+                self._check_usable(what)
+                return method(*args)
+            finally:
+                try:
+                    if self._close_requested and self._busy == 1 and not self._closed:
+                        self._close_locked()  # still busy: a handler's close() meanwhile only asks again
+                finally:
+                    self._busy -= 1
+
+    def _check_usable(self, what: str) -> None:
         if self._closed or self._close_requested:
-            self._lock.release()
             raise BagError(f"{what}() on a closed bag {str(self.path)!r}")
         if self._thread_error is not None:
-            self._lock.release()
             raise BagError(
                 f"the bag's background commit failed: {self._thread_error}"
             ) from self._thread_error
-        self._busy += 1
 
-    def _leave(self) -> None:
-        self._busy -= 1
+    def _close_locked(self) -> None:
+        self._stop.set()
         try:
-            if self._close_requested and not self._busy:
-                self._close_requested = False
-                self.close()
-        finally:
-            self._lock.release()
+            self._commit(final=True)
+        except KeyboardInterrupt:
+            raise  # left open: the next close() (the with block's, or the finaliser's) commits again
+        except BaseException:
+            self._closed = True
+            self._file.close()
+            raise
+        self._closed = True
+        self._file.close()
+
+    def _add_topic(self, topic: str, msgtype: str, qos: tuple[QosProfile, ...]) -> int:
+        if topic in self._topics:
+            raise BagError(f"topic {topic!r} is already in the bag (as {self._topics[topic].msgtype})")
+        definition = message_definition(msgtype)
+        schema_id = self._schema_ids.get(definition.msgtype)
+        schema = b""
+        if schema_id is None:
+            schema_id = len(self._schema_ids) + 1
+            schema = record(
+                Schema(
+                    id=schema_id, name=definition.msgtype, encoding="ros2msg", data=definition.text.encode()
+                )
+            )
+        channel_id = len(self._topics) + 1
+        channel = record(
+            Channel(
+                id=channel_id,
+                topic=topic,
+                message_encoding="cdr",
+                schema_id=schema_id,
+                metadata={
+                    "offered_qos_profiles": dump_yaml([q.to_dict() for q in qos]),
+                    "topic_type_hash": definition.type_hash,
+                },
+            )
+        )
+        entry = _Topic(channel_id, topic, definition.msgtype, definition.type_hash, qos)
+        added = schema + channel
+        # No call from here to the commit (see above).
+        if schema:
+            self._schema_ids[definition.msgtype] = schema_id
+            self._summary_schemas += schema
+        self._pending += added
+        self._summary_channels += channel
+        self._topics[topic] = entry
+        self._by_id[channel_id] = entry
+        self._commit()
+        return channel_id
+
+    def _write(
+        self,
+        topic: str | int,
+        log_time_ns: int,
+        data: bytes | bytearray | memoryview,
+        publish_time_ns: int | None,
+    ) -> None:
+        entry = self._by_id.get(topic) if isinstance(topic, int) else self._topics.get(topic)
+        if entry is None:
+            known = ", ".join(repr(t) for t in self._topics) or "none"
+            raise BagError(f"unknown topic {topic!r}: add it with add_topic() first (known: {known})")
+        publish = log_time_ns if publish_time_ns is None else publish_time_ns
+        if not (0 <= log_time_ns <= U64_MAX and 0 <= publish <= U64_MAX):
+            raise BagError(
+                f"{entry.topic}: times must be ints in [0, 2**64) ns, got {log_time_ns}, {publish}"
+            )
+        if (
+            self._max_backwards_ns is not None
+            and self._message_count
+            and log_time_ns < self._end_ns - self._max_backwards_ns
+        ):
+            raise BagError(
+                f"{entry.topic}: log time {log_time_ns} ns is {(self._end_ns - log_time_ns) / 1e9:.3f} s"
+                f" before the latest ({self._end_ns} ns); max_backwards_s allows "
+                f"{self._max_backwards_ns / 1e9:g} s"
+            )
+        chunk = self._chunk
+        try:
+            header = _MESSAGE_HEADER.pack(
+                Opcode.MESSAGE,
+                _MESSAGE_FIXED + len(data),
+                entry.channel_id,
+                entry.sequence,
+                log_time_ns,
+                publish,
+            )
+        except struct.error:  # a float or other non-integer time
+            raise BagError(
+                f"{entry.topic}: times must be ints (ns), got {log_time_ns!r}, {publish!r}"
+            ) from None
+        message = header + data
+        offset = len(chunk.records)
+        # No call from here to the size check (see above).
+        chunk.records += message
+        chunk.index += ((entry.channel_id, log_time_ns, offset),)
+        entry.sequence = (entry.sequence + 1) & 0xFFFFFFFF
+        entry.count += 1
+        self._message_count += 1
+        if log_time_ns < chunk.start_ns:
+            chunk.start_ns = log_time_ns
+        if log_time_ns > chunk.end_ns:
+            chunk.end_ns = log_time_ns
+        if log_time_ns < self._start_ns:
+            self._start_ns = log_time_ns
+        if log_time_ns > self._end_ns:
+            self._end_ns = log_time_ns
+        if len(chunk.records) >= self.chunk_size:
+            self._close_chunk()
+        if time.monotonic() - self._last_commit >= self.flush_interval_s:
+            self._commit()
 
     def _commit_if_due(self) -> bool:
         """Commit from the background thread when messages have waited flush_interval_s; False to stop."""
@@ -472,11 +500,13 @@ class BagWriter:
         offset = len(self._pending)
         indexes = bytearray()
         index_offsets = {}
-        for channel_id in sorted(chunk.index):
+        by_channel: dict[int, list[tuple[int, int]]] = {}
+        for channel_id, log_time_ns, at in chunk.index:
+            by_channel.setdefault(channel_id, []).append((log_time_ns, at))
+        for channel_id in sorted(by_channel):
             index_offsets[channel_id] = offset + len(chunk_record) + len(indexes)
             # Out-of-order log times are allowed; the index lists them sorted by time.
-            entries = sorted(chunk.index[channel_id])
-            indexes += record(MessageIndex(channel_id=channel_id, records=entries))
+            indexes += record(MessageIndex(channel_id=channel_id, records=sorted(by_channel[channel_id])))
         closed = _ClosedChunk(
             offset,
             len(chunk_record),
@@ -487,10 +517,11 @@ class BagWriter:
             len(compressed),
             len(raw),
         )
-        # State changes last and together, so a KeyboardInterrupt above leaves the chunk open and intact.
-        self._pending += chunk_record + indexes
-        self._pending_chunks.append(closed)
-        self._chunk = _OpenChunk()
+        added, fresh = chunk_record + indexes, _OpenChunk()
+        # No call from here on (see above): an interrupt before leaves the chunk open and intact.
+        self._pending += added
+        self._pending_chunks += (closed,)
+        self._chunk = fresh
 
     def _commit(self, *, final: bool = False) -> None:
         """Append the pending records and a fresh summary, then replace metadata.yaml (module docstring)."""
@@ -545,8 +576,15 @@ class BagWriter:
         write_all(self._file, tail)
         if self._fsync:
             os.fsync(self._file.fileno())
-        self._summary_chunk_indexes, self._chunk_count = chunk_indexes, chunk_count
-        self._data_end, self._pending, self._pending_chunks = data_end, bytearray(), []
+        empty = bytearray()
+        # One call-free assignment (see above): the file holds what the state says, or the commit runs again.
+        (
+            self._summary_chunk_indexes,
+            self._chunk_count,
+            self._data_end,
+            self._pending,
+            self._pending_chunks,
+        ) = chunk_indexes, chunk_count, data_end, empty, []
         write_metadata_yaml(self.path, info, fsync=self._fsync)
         self._last_commit = time.monotonic()
 
@@ -564,8 +602,9 @@ class BagWriter:
             }
             for t in self._by_id.values()
         ]
-        return bag_info(self.mcap_path.name, topics, self._start_ns, self._end_ns, self._message_count,
-                        self.custom_data)
+        return bag_info(
+            self.mcap_path.name, topics, self._start_ns, self._end_ns, self._message_count, self.custom_data
+        )
 
     def __del__(self) -> None:
         # A writer dropped without close() (no `with`) still leaves a complete bag.

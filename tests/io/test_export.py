@@ -5,6 +5,7 @@ export streams (its memory does not grow with the bag)."""
 from __future__ import annotations
 
 import csv
+import gc
 import json
 import math
 import subprocess
@@ -163,10 +164,16 @@ def test_npz_and_csv_equal_the_bag(bag: Path, tmp_path: Path) -> None:
         _same(got, cols, table)
 
 
-def test_export_streams_its_memory_does_not_grow_with_the_bag(tmp_path: Path) -> None:
+def test_export_streams_its_memory_does_not_grow_with_the_bag(tmp_path: Path, monkeypatch) -> None:
+    import rotor_rig.export
+
+    # The small tables (a row per block) go out in batches of BATCH_ROWS: smaller than both bags here, so
+    # that a batch filling up is not taken for growth (at 4096 both bags fit in one, and the peak grew 17 %).
+    monkeypatch.setattr(rotor_rig.export, "BATCH_ROWS", 128)
     peaks = []
     for n in (400, 1600):  # 10 and 40 chunks of 256 KiB
         bag = write_bag(tmp_path / f"bag{n}", n, chunk_size=256 * 1024)
+        gc.collect()  # the garbage earlier tests left is not this export's memory
         tracemalloc.start()
         export_recording(bag, tmp_path / f"rig{n}.npz", "npz")
         peaks.append(tracemalloc.get_traced_memory()[1])
