@@ -95,7 +95,10 @@ def test_live_rub_diagnosis_matches_the_offline_diagnosis_of_the_bag(ros_env, tm
         procs.append(recorder)
         spin_until(node, lambda: all(has_subscriber(node, t.name, "rig_recorder") for t in topics.RECORDED),
                    30.0, "the recorder's subscriptions", procs)
-        settle = time.monotonic() + 1.0  # the other side of the matching, which the graph does not show
+        # The other side of the matching, which the graph does not show: the monitor's writers matching the
+        # recorder (its first event comes 0.35 s after the resume). A second was not always enough on a
+        # loaded 2-core host.
+        settle = time.monotonic() + 3.0
         spin_until(node, lambda: time.monotonic() > settle, 5.0, "discovery to settle", procs)
         resumed = call(node, resume, Trigger.Request(), 30.0, "/rig/resume")
         assert resumed.success, resumed.message
@@ -136,9 +139,18 @@ def test_live_rub_diagnosis_matches_the_offline_diagnosis_of_the_bag(ros_env, tm
                    "the monitor to drain")
         assert stop(diag) == 0
         assert stop(speed) == 0
-        spin_until(node, lambda: _bag_count(bag_dir, topics.PROBES.name) >= n_blocks[0]
-                   and _bag_count(bag_dir, topics.EVENTS.name) >= len(events), 30.0,
-                   "the recorder to catch up", [recorder])
+        in_bag = [(0, 0)]
+
+        def caught_up() -> bool:
+            in_bag[0] = (_bag_count(bag_dir, topics.PROBES.name), _bag_count(bag_dir, topics.EVENTS.name))
+            return in_bag[0][0] >= n_blocks[0] and in_bag[0][1] >= len(events)
+
+        try:
+            spin_until(node, caught_up, 30.0, "the recorder to catch up", [recorder])
+        except AssertionError as e:
+            log = (tmp_path / "recorder.log").read_text()[-1500:]
+            raise AssertionError(f"{e}: the bag holds {in_bag[0]} probe blocks and events of "
+                                 f"{(n_blocks[0], len(events))} sent; recorder log:\n{log}") from None
     finally:
         node.destroy_node()
         rclpy.try_shutdown()

@@ -135,6 +135,15 @@ def test_web_viewer_renders_the_panels(ros_env, tmp_path) -> None:
     assert proc.returncode == 130
 
 
+def _live_revolutions(rrd: Path) -> int:
+    """Revolutions in an .rrd still being written (0 while it is missing or caught mid-frame)."""
+    try:
+        rows = _rows(rrd)
+    except (OSError, RuntimeError):
+        return 0
+    return max((rows[f"/bode/{p}/amplitude"] for p in PLANES), default=0)
+
+
 def test_up_view_rrd_records_the_live_stream(ros_env, tmp_path) -> None:
     rrd = tmp_path / "live.rrd"
     cmd = [sys.executable, "-m", "rotor_rig", "up", "--no-record", "--rtf", "2", "--start-rpm", "3000",
@@ -154,7 +163,12 @@ def test_up_view_rrd_records_the_live_stream(ros_env, tmp_path) -> None:
         up = any(line.startswith("rig up on") for line in lines)
         assert up, "".join(lines) + (proc.stderr.read()[-2000:] if proc.poll() is not None else "")
         assert any("rig_viewer pid" in line for line in lines)
-        time.sleep(4.0)  # about 8 s of simulation at RTF 2
+        # Until the file holds over a second of revolutions (at RTF 2 about 1 s; a loaded host runs slower).
+        deadline = time.monotonic() + 90
+        while _live_revolutions(rrd) < 80:
+            assert proc.poll() is None, proc.stderr.read()[-2000:]
+            assert time.monotonic() < deadline, f"timed out: {_live_revolutions(rrd)} revolutions in {rrd}"
+            time.sleep(0.5)  # poll rate
     finally:
         proc.send_signal(signal.SIGINT)
         try:
