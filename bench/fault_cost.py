@@ -4,12 +4,12 @@ At 5200 rpm, default solver settings, the nominal rotor against the same rotor w
 (element 8, next to Disk 1, β = 0.2) and a flexible stator (a 2-kg ring on 5e7 N/m and 200 N s/m: 796 Hz,
 ζ = 1 %), and each of the two alone to tell their shares apart. Each case runs 150 transient revolutions
 from the static equilibrium, then 64 timed ones from a snapshot; the cases are timed in turn, round after
-round, in this process (best of the rounds), so a busy shared host slows them alike and the ratio to the
-nominal case is what the figure is. Each run is timed on the wall clock (RTF) and on the thread's CPU clock
-("CPU RTF": simulated seconds per CPU second): on a host with more runnable processes than cores the wall
-clock also counts the time spent waiting for a core, the CPU clock only the work, so its ratio is the
-steadier one there; on a quiet host the two agree. The issue's requirement: crack and flexible stator
-together cost at most 20 % of the RTF (ratio ≥ 0.8).
+round, each round starting with the next case, in this process (best of the rounds), so a busy shared host
+slows them alike and the ratio to the nominal case is what the figure is. Each run is timed on the wall
+clock (RTF) and on the thread's CPU clock ("CPU RTF": simulated seconds per CPU second): on a host with
+more runnable processes than cores the wall clock also counts the time spent waiting for a core, the CPU
+clock only the work, so its ratio is the steadier one there; on a quiet host the two agree. The issue's
+requirement: crack and flexible stator together cost at most 20 % of the RTF (ratio ≥ 0.8).
 
 Run: ``NUMBA_NUM_THREADS=1 python -m bench faults`` (``--quick``: shorter runs, one round).
 """
@@ -67,7 +67,10 @@ def run(quick: bool = False) -> dict:
     cpus = np.empty((rounds, len(CASES)))
     work = [(0, 0)] * len(CASES)
     for k in range(rounds):
-        for i, (sim, state) in enumerate(prepared):
+        # Each round starts with another case, so that no case always runs first (after the Python work
+        # between rounds) or right after the same other case.
+        for i in np.roll(np.arange(len(CASES)), -k):
+            sim, state = prepared[i]
             sim.restore(state)
             s0, f0 = sim.stats.steps, sim.stats.rhs_evaluations
             wall, cpu = time.perf_counter(), time.thread_time()

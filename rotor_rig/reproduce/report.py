@@ -119,11 +119,11 @@ def write_readme(rep: Reproduction, cfg: RigConfig) -> Path:
         "model and preset, judged by the rules above, not a tuning target.",
         "",
         "The shipped presets (`rotor-rig reproduce --preset NAME`): `nan2025` (the paper's values and "
-        "MODEL.md's decisions), `nan2025_whirl` (e = 0.12 mm: oil whirl in the speed sweep's regions II/III) "
-        "`nan2025_touch` (δ = 0.515 mm: slight local rub at 3420 rpm), `nan2025_offset` (a flexible stator "
-        "ring offset 0.36 mm: P2 with 0.5X and local rub at 5200 rpm) and `nan2025_offset_ecc` (a heavy ring "
-        "offset 0.096 mm, k_r = 1.65e8: P2 at e = 0.795–0.8 mm). How they were found, and what no setting of "
-        "the levers reproduced, is in `docs/preset_search.md`.",
+        "MODEL.md's decisions), `nan2025_whirl` (e = 0.12 mm: oil whirl in the speed sweep's regions "
+        "II/III), `nan2025_touch` (δ = 0.515 mm: slight local rub at 3420 rpm), `nan2025_offset` (a "
+        "flexible stator ring offset 0.36 mm: P2 with 0.5X and local rub at 5200 rpm) and "
+        "`nan2025_offset_ecc` (a heavy ring offset 0.096 mm, k_r = 1.65e8: P2 at e = 0.795–0.8 mm). How "
+        "they were found, and what no setting of the levers reproduced, is in `docs/preset_search.md`.",
         "",
     ]
     path = rep.out_dir / "README.md"

@@ -43,7 +43,9 @@ FP_H_MIN = 23
 FP_STATOR_X0, FP_STATOR_Y0, FP_STATOR_FLEX, FP_STATOR_K = 24, 25, 26, 27  # MODEL.md §16.1, §16.2
 FP_PRELOAD = 28  # 28..31: (Fx, Fy) on journal 1, then journal 2 (N), MODEL.md §16.5
 FP_CRACK_ON, FP_CRACK_LOSS, FP_CRACK_GAMMA, FP_CRACK_OPEN = 32, 33, 34, 35  # MODEL.md §16.6
-FP_SIZE = 36
+# cos, sin of γ and of γ − θ_open (`set_crack_angles`): the crack's phase from the shaft's cos φ, sin φ.
+FP_CRACK_COS_G, FP_CRACK_SIN_G, FP_CRACK_COS_GO, FP_CRACK_SIN_GO = 36, 37, 38, 39
+FP_SIZE = 40
 N_FORCES = 8  # components of F_b
 
 # Layout of the float solver-state vector `ts`.
@@ -178,30 +180,41 @@ def boundary_forces(qb, vb, omega, fp, out):
     return mz
 
 
+def set_crack_angles(fp: np.ndarray, gamma_rad: float, open_rad: float) -> None:
+    """Store the crack's angle γ and opening angle θ_open in ``fp``, with the cosines and sines the kernel
+    uses (so that it needs no trigonometry of its own for the crack)."""
+    fp[FP_CRACK_GAMMA], fp[FP_CRACK_OPEN] = gamma_rad, open_rad
+    fp[FP_CRACK_COS_G], fp[FP_CRACK_SIN_G] = np.cos(gamma_rad), np.sin(gamma_rad)
+    fp[FP_CRACK_COS_GO], fp[FP_CRACK_SIN_GO] = np.cos(gamma_rad - open_rad), np.sin(gamma_rad - open_rad)
+
+
 @njit(cache=True, fastmath=FASTMATH)
-def crack_phase(phi, fp):
-    """(cos θ, sin θ, β f, β df/dθ) of the crack at shaft phase φ, MODEL.md §16.6.
+def crack_phase(c, s, fp):
+    """(cos θ, sin θ, β f, β df/dθ) of the crack at shaft phase φ (c = cos φ, s = sin φ), MODEL.md §16.6.
 
     The crack normal ξ sits at θ = φ + γ; breathing opens it by f = (1 + cos(θ − θ_open))/2 (Mayes & Davies),
-    θ_open the tension side of the element's static bending (`ReducedModel.crack_open_angle_rad`).
+    θ_open the tension side of the element's static bending (`ReducedModel.crack_open_angle_rad`). The
+    angle sums come from the stored cos, sin of γ and γ − θ_open: no trigonometric call per evaluation.
     """
-    th = phi + fp[FP_CRACK_GAMMA]
-    psi = th - fp[FP_CRACK_OPEN]
-    beta = fp[FP_CRACK_LOSS]
-    return np.cos(th), np.sin(th), 0.5 * beta * (1.0 + np.cos(psi)), -0.5 * beta * np.sin(psi)
+    cg, sg = fp[FP_CRACK_COS_G], fp[FP_CRACK_SIN_G]
+    cgo, sgo = fp[FP_CRACK_COS_GO], fp[FP_CRACK_SIN_GO]
+    half_beta = 0.5 * fp[FP_CRACK_LOSS]
+    cos_psi = c * cgo - s * sgo
+    sin_psi = s * cgo + c * sgo
+    return c * cg - s * sg, s * cg + c * sg, half_beta * (1.0 + cos_psi), -half_beta * sin_psi
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def crack_force(phi, KB, fp, z, cidx, out, dout, with_derivative):
+def crack_force(cphi, sphi, KB, fp, z, cidx, out, dout, with_derivative):
     """The crack's force β f K_ξ q_c on its 8 element coordinates (into ``out``) and, ``with_derivative``,
-    its rate per radian of shaft phase (into ``dout``), MODEL.md §16.6.
+    its rate per radian of shaft phase (into ``dout``), at shaft phase φ (cos φ, sin φ), MODEL.md §16.6.
 
     K_ξ = Lᵀ Kb L (`ReducedModel.crack_stiffness`): L(θ) maps the element's (x, y, θx, θy) at both nodes to
     the bending in the plane of the crack normal, u = cos θ x + sin θ y and u' = cos θ θy − sin θ θx, and
     ``KB`` is the element's 4 × 4 bending block Kb. Applied as L, Kb, Lᵀ in turn (about 40 operations, not the
     192 of the expanded 8 × 8 matrix).
     """
-    c, s, bf, dbf = crack_phase(phi, fp)
+    c, s, bf, dbf = crack_phase(cphi, sphi, fp)
     w0 = c * z[cidx[0]] + s * z[cidx[1]]
     w1 = c * z[cidx[3]] - s * z[cidx[2]]
     w2 = c * z[cidx[4]] + s * z[cidx[5]]
@@ -234,9 +247,10 @@ def crack_force(phi, KB, fp, z, cidx, out, dout, with_derivative):
 
 
 @njit(cache=True, fastmath=FASTMATH)
-def crack_stiffness_rows(phi, KB, fp, M):
-    """M[:4] = β f Kb L(θ) (4 × 8), so that the crack's stiffness β f Lᵀ Kb L is the product of Lᵀ and M."""
-    c, s, bf, _ = crack_phase(phi, fp)
+def crack_stiffness_rows(cphi, sphi, KB, fp, M):
+    """M[:4] = β f Kb L(θ) (4 × 8) at shaft phase φ (cos φ, sin φ), so that the crack's stiffness
+    β f Lᵀ Kb L is the product of Lᵀ and M."""
+    c, s, bf, _ = crack_phase(cphi, sphi, fp)
     for a in range(4):
         for k in range(2):
             u, du = bf * KB[a, 2 * k], bf * KB[a, 2 * k + 1]
@@ -297,7 +311,7 @@ def rhs(t, z, dz, AB, om_ref, AG, BB, f0, P, bidx, fp, kt, kw, kphi, qb, vb, fb,
     for i in range(n):
         dz[n + i] += ac * P[i, 0] + as_ * P[i, 1]
     if fp[FP_CRACK_ON] != 0.0:
-        crack_force(phi, KB, fp, z, cidx, fb, fb, False)  # fb is free again: the crack's force on its 8 DOFs
+        crack_force(c, s, KB, fp, z, cidx, fb, fb, False)  # fb is free again: the crack's force on its 8 DOFs
         for i in range(n):
             acc = 0.0
             for r in range(8):
@@ -551,11 +565,13 @@ def advance(z, fz, zp, fzp, tors, ts, ist, AK, AC, AG, BB, f0, P, bidx, fp, cidx
         gather(z, n, bidx, qb, vb)
         boundary_jacobian(omega, qb, vb, fp, dfq, dfv, dfw, domega != 0.0)
         linear_matrix(AK, AC, AG, omega, AB)
+        cs = np.cos(phi0)
+        sn = np.sin(phi0)
         cth = sth = 0.0  # the crack normal's direction (cos, sin)
         if crack:
-            crack_stiffness_rows(phi0, KB, fp, S)
-            crack_force(phi0, KB, fp, z, cidx, fb, dfc, True)
-            cth, sth, _, _ = crack_phase(phi0, fp)
+            crack_stiffness_rows(cs, sn, KB, fp, S)
+            crack_force(cs, sn, KB, fp, z, cidx, fb, dfc, True)
+            cth, sth, _, _ = crack_phase(cs, sn, fp)
         for i in range(n):
             for j in range(n):
                 Jq[i, j] = -AB[i, j]
@@ -606,8 +622,6 @@ def advance(z, fz, zp, fzp, tors, ts, ist, AK, AC, AG, BB, f0, P, bidx, fp, cidx
                     acc += omega * CB[i, r] * dfc[r]
             dfdt[n + i] = acc
         ramp3 = 3.0 if fp[FP_RAMP_TERM] != 0.0 else 2.0
-        cs = np.cos(phi0)
-        sn = np.sin(phi0)
         w3 = omega * omega * omega
         dc = ramp3 * omega * domega * cs - w3 * sn
         ds = ramp3 * omega * domega * sn + w3 * cs

@@ -280,8 +280,7 @@ class Simulator:
             fp[kn.FP_PRELOAD + 2 * j], fp[kn.FP_PRELOAD + 2 * j + 1] = px, py
         fp[kn.FP_CRACK_ON] = 1.0 if red.has_crack else 0.0
         fp[kn.FP_CRACK_LOSS] = params.crack_loss
-        fp[kn.FP_CRACK_GAMMA] = np.deg2rad(cfg.crack.angle_deg)
-        fp[kn.FP_CRACK_OPEN] = red.crack_open_angle_rad
+        kn.set_crack_angles(fp, np.deg2rad(cfg.crack.angle_deg), red.crack_open_angle_rad)
         fp[kn.FP_RTOL] = self.rtol
         fp[kn.FP_STEPS_PER_REV] = self._steps_per_rev_min
         fp[kn.FP_DIVERGENCE_EPS] = red.model.config.solver.divergence_eps

@@ -28,7 +28,7 @@ def cracked():
 def _params(beta: float, gamma: float, open_angle: float) -> np.ndarray:
     fp = np.zeros(kn.FP_SIZE)
     fp[kn.FP_CRACK_ON], fp[kn.FP_CRACK_LOSS] = 1.0, beta
-    fp[kn.FP_CRACK_GAMMA], fp[kn.FP_CRACK_OPEN] = gamma, open_angle
+    kn.set_crack_angles(fp, gamma, open_angle)
     return fp
 
 
@@ -59,7 +59,7 @@ def test_factored_crack_force_and_rate_equal_the_expanded_matrix(cracked, phi: f
     z = np.random.default_rng(3).standard_normal(2 * red.n_lateral) * 1e-4
     q = z[cidx]
     out, dout = np.empty(8), np.empty(8)
-    kn.crack_force(phi, KB, fp, z, cidx, out, dout, True)
+    kn.crack_force(math.cos(phi), math.sin(phi), KB, fp, z, cidx, out, dout, True)
     expect = _dense(red, fp, phi) @ q
     scale = np.abs(expect).max()
     assert scale > 0
@@ -70,7 +70,7 @@ def test_factored_crack_force_and_rate_equal_the_expanded_matrix(cracked, phi: f
 
     # The Jacobian's factor: Lᵀ (β f Kb L) is the stiffness itself.
     M = np.empty((4, 8))
-    kn.crack_stiffness_rows(phi, KB, fp, M)
+    kn.crack_stiffness_rows(math.cos(phi), math.sin(phi), KB, fp, M)
     L = _plane_map(phi + fp[kn.FP_CRACK_GAMMA])
     dense = _dense(red, fp, phi)
     np.testing.assert_allclose(L.T @ M, dense, rtol=0, atol=1e-12 * np.abs(dense).max())
