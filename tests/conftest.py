@@ -4,12 +4,27 @@ at once): claimed through `bench.ros_domain`, released when the test ends."""
 from __future__ import annotations
 
 import os
+import sys
 from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
 
 from bench.ros_domain import claimed_domain
+
+# numba's on-disk cache is not safe for processes that compile different signatures of one function at once:
+# each picks the next free data file by the index it read, so two can write the same file and the index can
+# point one signature at the other's machine code (numba.core.caching.IndexDataCacheFile.save). Two xdist
+# workers and their rig processes do exactly that on a cold cache; a run that loaded such an entry gave other
+# rounding (the golden tests failed in a clone, and passed once its caches were removed). So each worker,
+# and the processes it starts, which inherit the environment, has a cache directory of its own.
+_WORKER = os.environ.get("PYTEST_XDIST_WORKER")
+if _WORKER and "NUMBA_CACHE_DIR" not in os.environ:
+    os.environ["NUMBA_CACHE_DIR"] = str(Path(sys.prefix) / "numba_cache" / _WORKER)
+    if "numba" in sys.modules:  # too late for the environment: tell numba itself
+        from numba.core import config as _numba_config
+
+        _numba_config.CACHE_DIR = os.environ["NUMBA_CACHE_DIR"]
 
 
 @pytest.fixture
