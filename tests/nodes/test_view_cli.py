@@ -135,13 +135,18 @@ def test_web_viewer_renders_the_panels(ros_env, tmp_path) -> None:
     assert proc.returncode == 130
 
 
-def _live_revolutions(rrd: Path) -> int:
-    """Revolutions in an .rrd still being written (0 while it is missing or caught mid-frame)."""
+def _live_rows(rrd: Path) -> Counter:
+    """Rows per entity in an .rrd still being written (none while it is missing or caught mid-frame)."""
     try:
-        rows = _rows(rrd)
+        return _rows(rrd)
     except (OSError, RuntimeError):
-        return 0
-    return max((rows[f"/bode/{p}/amplitude"] for p in PLANES), default=0)
+        return Counter()
+
+
+def _live_enough(rows: Counter) -> bool:
+    """Over a second of revolutions, and the speed and the simulator's stats (once a second) with them."""
+    n_rev = max(rows[f"/bode/{p}/amplitude"] for p in PLANES)
+    return n_rev >= 80 and rows["/speed/rpm"] > 0 and rows["/stats/rtf"] > 0
 
 
 def test_up_view_rrd_records_the_live_stream(ros_env, tmp_path) -> None:
@@ -163,11 +168,11 @@ def test_up_view_rrd_records_the_live_stream(ros_env, tmp_path) -> None:
         up = any(line.startswith("rig up on") for line in lines)
         assert up, "".join(lines) + (proc.stderr.read()[-2000:] if proc.poll() is not None else "")
         assert any("rig_viewer pid" in line for line in lines)
-        # Until the file holds over a second of revolutions (at RTF 2 about 1 s; a loaded host runs slower).
+        # Until the file holds what the checks below need (at RTF 2 a few seconds; a loaded host is slower).
         deadline = time.monotonic() + 90
-        while _live_revolutions(rrd) < 80:
+        while not _live_enough(_live_rows(rrd)):
             assert proc.poll() is None, proc.stderr.read()[-2000:]
-            assert time.monotonic() < deadline, f"timed out: {_live_revolutions(rrd)} revolutions in {rrd}"
+            assert time.monotonic() < deadline, f"timed out: {dict(_live_rows(rrd))} in {rrd}"
             time.sleep(0.5)  # poll rate
     finally:
         proc.send_signal(signal.SIGINT)
