@@ -18,6 +18,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 
+from nodes.matching import READER_SETTLE_S
 from rotor_rig.bag.reader import BagStream, BagTopic, bag_topics
 from rotor_rig.bag.types import QosProfile
 
@@ -184,6 +185,10 @@ def _await_subscribers(node: PlayerNode, timeout_s: float) -> None:
     pubs = [p for p in node.publishers_by_topic.values() if p is not None]
     while time.monotonic() < deadline and not all(p.get_subscription_count() > 0 for p in pubs):
         rclpy.spin_once(node, timeout_sec=0.05)
+    if all(p.get_subscription_count() > 0 for p in pubs):
+        settled = time.monotonic() + READER_SETTLE_S  # the readers' side of the match
+        while time.monotonic() < settled:
+            rclpy.spin_once(node, timeout_sec=0.05)
 
 
 def _clock(t_ns: int) -> Clock:

@@ -25,7 +25,7 @@ from rotor_rig_msgs.srv import Reset, StepChunks
 from std_srvs.srv import Trigger
 
 from nodes import convert, simulator_params, topics
-from nodes.matching import writers_matched
+from nodes.matching import READER_SETTLE_S, writers_matched
 from nodes.spin import run_node
 from rotor_rig.errors import RotorRigError
 from rotor_rig.faults import FaultEntry
@@ -45,6 +45,7 @@ class SimulatorNode(Node):
         self.settings, self.cfg, self.setup = simulator_params.declare(self)
         self.pacer = Pacer(self.settings.chunk_s, self.settings.real_time_factor)
         self.awaited = list(self.settings.await_subscribers)
+        self.matched_at: float | None = None
         self.reduced = reduce_model(build_model(self.cfg))
         self._paused = self.settings.start_paused  # the pacing timer does not exist yet: _restart arms it
         # After every declaration: the callback also vets declarations, and would refuse the start-only ones.
@@ -166,6 +167,11 @@ class SimulatorNode(Node):
             return
         if self.awaited:
             if not writers_matched(self, self.pub, self.awaited):
+                self.matched_at = None
+                return
+            now = time.monotonic()
+            self.matched_at = self.matched_at or now
+            if now - self.matched_at < READER_SETTLE_S:  # their readers' side of the match
                 return
             self.get_logger().info(f"matched {', '.join(self.awaited)} on every topic: running")
             self.awaited = []

@@ -21,7 +21,6 @@ from .ros import RECORDER, SIMULATOR, SPEED, domain_text, ros_init
 
 RECORDER_GRACE_S = 5.0  # how long a command waits for a known recorder's subscription to match
 DISCOVERY_GRACE_S = 2.0  # how long a command waits for a recorder to show in the graph at all
-READER_SETTLE_S = 1.0  # how long after matching a recorder's reader a command waits for it to match back
 
 SERVICES = {"pause": "/rig/pause", "resume": "/rig/resume", "step": "/rig/step_chunks",
             "reset-sim": "/rig/reset"}
@@ -139,6 +138,8 @@ def command_matched(node: Any, pub: Any, topic: str, statuses: list[Any]) -> Cal
     """
     from rclpy.node import NodeNameNonExistentError
 
+    from nodes.matching import READER_SETTLE_S
+
     since: list[float] = []
     ready: list[float] = []
     matched_at: list[float] = []
@@ -159,9 +160,7 @@ def command_matched(node: Any, pub: Any, topic: str, statuses: list[Any]) -> Cal
             # sent then was missing from the bag), so a rig without one is believed only after a while.
             return time.monotonic() - ready[0] >= DISCOVERY_GRACE_S
         if any(i.node_name == RECORDER for i in node.get_subscriptions_info_by_topic(topic)):
-            # Our writer has matched the recorder's reader; its reader matches our writer on its own
-            # discovery, and a volatile reader drops what was sent before that (the bag lacked a command
-            # sent at once, even with every reader's acknowledgement awaited).
+            # Our writer has matched the recorder's reader; now its reader's side (`nodes.matching`).
             matched_at[:] = matched_at or [time.monotonic()]
             return time.monotonic() - matched_at[0] >= READER_SETTLE_S
         if not recorder_seen():
