@@ -108,10 +108,12 @@ def test_web_viewer_renders_the_panels(ros_env, tmp_path) -> None:
             img = np.asarray(Image.open(io.BytesIO(png)).convert("RGB"))
             shots.append(img)
             n_colours = len(np.unique(img.reshape(-1, 3), axis=0))
-            stable = len(shots) >= 2 and np.array_equal(shots[-1], shots[-2])
+            # Settled: two shots 3 s apart alike but for a few pixels (a cursor, a spinner).
+            stable = len(shots) >= 2 and np.mean(np.any(shots[-1] != shots[-2], axis=2)) < 0.002
             return stable and n_colours > 1000
 
-        png, ok, waited = screenshot_when(url, ready, timeout_s=75.0, every_s=3.0)
+        # A loaded 2-core host (the whole suite beside it, software rendering) once took over 75 s.
+        png, ok, waited = screenshot_when(url, ready, timeout_s=150.0, every_s=3.0)
         assert ok, f"the viewer did not settle in {waited:.0f} s"
         img = shots[-1]
         loading = shots[0]
