@@ -9,6 +9,11 @@ A node started by `nodes.supervisor.Supervisor` (``ROTOR_RIG_SUPERVISOR_PID`` in
 the supervisor does, however it ends: the kernel sends it SIGTERM when its parent dies
 (``PR_SET_PDEATHSIG``), which rclpy's handler turns into the same clean stop as SIGINT. Where prctl is not
 available a thread polls the parent pid instead.
+
+A stop signal never cuts a callback short: rclpy's handler shuts the context down and the executor stops at
+its next wait, after the running callback. For SIGINT rclpy's handler also calls Python's, which by default
+raises KeyboardInterrupt wherever the callback is (the viewer had sent some planes of a batch of
+revolutions and not the others); `run_node` puts one in its place that does nothing.
 """
 
 from __future__ import annotations
@@ -56,11 +61,25 @@ def _watch_parent(parent: int) -> None:
     os.kill(os.getpid(), signal.SIGTERM)
 
 
+_stop_signalled = threading.Event()
+
+
+def _stop_after_the_callback(signum: int, frame) -> None:
+    """SIGINT, after rclpy's own handler has shut the context down: no KeyboardInterrupt, only a note for a
+    signal that came before rclpy's handler was in place."""
+    _stop_signalled.set()
+
+
 def run_node(make_node: Callable[[], Node], name: str, args: Sequence[str] | None = None) -> int:
     """Create the node with ``make_node`` and spin it; return the process exit code."""
     if not die_with_parent(name):
         return 1
+    # Before rclpy.init, which keeps the handler it finds and calls it after its own.
+    signal.signal(signal.SIGINT, _stop_after_the_callback)
     rclpy.init(args=args)
+    if _stop_signalled.is_set():  # Ctrl-C while rclpy was starting
+        rclpy.try_shutdown()
+        return 0
     node = None
     try:
         node = make_node()

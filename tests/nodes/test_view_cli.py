@@ -82,7 +82,8 @@ def test_web_viewer_renders_the_panels(ros_env, tmp_path) -> None:
 
     from bench.view_convert import write_rig_bag
 
-    assert chromium() is not None, "chromium is not installed: `make install` installs it (apt-get, as root)"
+    assert chromium() is not None, (
+        "chromium is not installed: `make test` (or `make chromium`) installs it (apt-get, as root)")
     from rotor_rig.view.logger import DIRECT, FILTERED
     from rotor_rig.view.web import free_port
 
