@@ -10,10 +10,14 @@ the supervisor does, however it ends: the kernel sends it SIGTERM when its paren
 (``PR_SET_PDEATHSIG``), which rclpy's handler turns into the same clean stop as SIGINT. Where prctl is not
 available a thread polls the parent pid instead.
 
-A stop signal never cuts a callback short: rclpy's handler shuts the context down and the executor stops at
-its next wait, after the running callback. For SIGINT rclpy's handler also calls Python's, which by default
-raises KeyboardInterrupt wherever the callback is (the viewer had sent some planes of a batch of
-revolutions and not the others); `run_node` puts one in its place that does nothing.
+A stop signal never cuts a callback short: the executor stops after the running callback. rclpy's own
+handler (installed by ``rclpy.init``) shuts the context down and calls the handler it found before it; for
+SIGINT that is by default Python's, which raises KeyboardInterrupt wherever the callback is (the viewer had
+sent some planes of a batch of revolutions and not the others). `run_node` puts one in its place that only
+notes the signal; a thread then completes the future the executor spins on, which wakes it. The context's
+shutdown alone is not enough: rclpy wakes the executor with a guard condition, and an executor that woke
+before the context was down went back to waiting, for good where no timer or message was left to wake it
+(a speed node on a paused simulator's clock, under load).
 """
 
 from __future__ import annotations
@@ -30,6 +34,7 @@ from rclpy._rclpy_pybind11 import RCLError
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.task import Future
 
 from nodes.supervisor import SUPERVISOR_PID_ENV, set_pdeathsig
 from rotor_rig.errors import RotorRigError
@@ -62,12 +67,20 @@ def _watch_parent(parent: int) -> None:
 
 
 _stop_signalled = threading.Event()
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 
 def _stop_after_the_callback(signum: int, frame) -> None:
-    """SIGINT, after rclpy's own handler has shut the context down: no KeyboardInterrupt, only a note for a
-    signal that came before rclpy's handler was in place."""
+    """A stop signal, after rclpy's own handler: no KeyboardInterrupt, a note that `_wake_on_stop` (or
+    `run_node`, for a signal before rclpy's handler was in place) acts on. Only an Event's set: this runs
+    between any two bytecodes of the main thread, which never waits on that Event itself."""
     _stop_signalled.set()
+
+
+def _wake_on_stop(stop: Future) -> None:
+    """Complete ``stop`` once a stop signal came: the executor spinning until it is done wakes and ends."""
+    _stop_signalled.wait()
+    stop.set_result(True)
 
 
 def run_node(make_node: Callable[[], Node], name: str, args: Sequence[str] | None = None) -> int:
@@ -75,7 +88,8 @@ def run_node(make_node: Callable[[], Node], name: str, args: Sequence[str] | Non
     if not die_with_parent(name):
         return 1
     # Before rclpy.init, which keeps the handler it finds and calls it after its own.
-    signal.signal(signal.SIGINT, _stop_after_the_callback)
+    for sig in STOP_SIGNALS:
+        signal.signal(sig, _stop_after_the_callback)
     rclpy.init(args=args)
     if _stop_signalled.is_set():  # Ctrl-C while rclpy was starting
         rclpy.try_shutdown()
@@ -85,7 +99,9 @@ def run_node(make_node: Callable[[], Node], name: str, args: Sequence[str] | Non
         node = make_node()
         executor = SingleThreadedExecutor()
         executor.add_node(node)
-        executor.spin()
+        stop = Future()
+        threading.Thread(target=_wake_on_stop, args=(stop,), name="stop-signal", daemon=True).start()
+        executor.spin_until_future_complete(stop)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except RCLError:
