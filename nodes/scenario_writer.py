@@ -7,7 +7,10 @@ rig's), serialised with rclpy and written with
 /clock, /rig/probes, /rig/keyphasor, /rig/speed, /rig/ground_truth and one /rig/speed_trajectory at t = 0 (the
 profile's knots). The log time of each message is its stamp, the simulation time it stands for, as the
 recorder logs the live rig (`rotor_rig.bag.rig.head_stamp_ns`), and the bag carries the scenario's machine
-(configuration and probe setup, `rotor_rig.bag.rig.machine_record`) as a recorded one does.
+(configuration and probe setup, `rotor_rig.bag.rig.machine_record`) as a recorded one does. The file
+depends on the scenario alone, byte for byte: each message's CDR padding is zeroed
+(`rotor_rig.bag.cdr.CdrPadding`; rclpy leaves whatever its buffer held there) and the bag is committed
+every simulated second, never on the wall clock.
 ``OUT/<name>/scenario.json`` holds the definition and the measured truth.
 
 Run: ``python -m nodes.scenario_writer OUT [NAME ...]`` (or ``rotor-rig scenarios``).
@@ -25,11 +28,15 @@ from rclpy.serialization import serialize_message
 
 from nodes import convert, topics
 from rotor_rig.bag import BagWriter
+from rotor_rig.bag.cdr import CdrPadding
 from rotor_rig.bag.rig import CONFIG_RECORD, head_stamp_ns, machine_record
+from rotor_rig.bag.types import message_definition
 from rotor_rig.scenarios import SCENARIOS, Scenario, TruthRecorder, by_name, run_scenario
 
 __all__ = ["write_scenario", "main"]
 
+COMMIT_CHUNKS = 100  # a commit per simulated second (10-ms chunks): what a crash can lose, and the memory
+NO_TIMED_COMMITS_S = 1e9
 WRITTEN = (topics.CLOCK, topics.PROBES, topics.KEYPHASOR, topics.SPEED, topics.SPEED_TRAJECTORY,
            topics.GROUND_TRUTH)
 
@@ -44,26 +51,37 @@ def write_scenario(sc: Scenario, out_dir: str | Path) -> dict[str, Any]:
     counts = dict.fromkeys((t.name for t in WRITTEN), 0)
     prof = sc.speed_profile()
     machine = scenario_machine(sc, cfg)
-    with BagWriter(out / "bag", metadata={CONFIG_RECORD: machine},
+    # Commits follow the simulation, not the wall clock (every COMMIT_CHUNKS chunks, and no timed ones), so
+    # the same scenario is the same file, chunk for chunk, however fast the process that wrote it.
+    with BagWriter(out / "bag", metadata={CONFIG_RECORD: machine}, flush_interval_s=NO_TIMED_COMMITS_S,
                    custom_data={f"{CONFIG_RECORD}.{k}": v for k, v in machine.items()}) as bag:
         ch = {t.name: bag.add_topic(t.name, t.type_name, t.bag_qos()) for t in WRITTEN}
+        padding = {t.name: _padding(t.type_name) for t in WRITTEN}
 
         def put(topic: topics.Topic, msg: Any) -> None:
-            # The log time is the message's own stamp, as the recorder logs the live rig.
-            data = serialize_message(msg)
+            # The log time is the message's own stamp, as the recorder logs the live rig. Zeroed padding:
+            # the same scenario is the same bytes, whichever process wrote it.
+            data = padding[topic.name](serialize_message(msg))
             bag.write(ch[topic.name], head_stamp_ns(data), data)
             counts[topic.name] += 1
 
         put(topics.SPEED_TRAJECTORY, convert.speed_trajectory_to_msg(sc.trajectory()))
         put(topics.CLOCK, convert.clock_to_msg(0.0))
-        for outputs in run_scenario(sc, truth):
+        for k, outputs in enumerate(run_scenario(sc, truth), 1):
             for topic, msg in convert.rig_outputs_to_msgs(outputs):
                 put(topic, msg)
+            if k % COMMIT_CHUNKS == 0:
+                bag.flush()
     wall = time.perf_counter() - w0
     doc = {"scenario": sc.to_dict(), "truth": truth.truth(), "messages": counts, "generation_wall_s": wall,
            "rtf": prof.duration_s / wall if wall > 0 else None}
     (out / "scenario.json").write_text(json.dumps(doc, indent=2, default=float))
     return doc
+
+
+def _padding(type_name: str) -> CdrPadding:
+    definition = message_definition(type_name)
+    return CdrPadding(definition.msgtype, definition.text)
 
 
 def scenario_machine(sc: Scenario, cfg: Any) -> dict[str, str]:

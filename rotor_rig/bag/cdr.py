@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["CdrDecoder", "CdrError", "parse_schema"]
+__all__ = ["CdrDecoder", "CdrError", "CdrPadding", "parse_schema"]
 
 _HEADER = 4
 _SECTION = re.compile(r"^=+\s*$", re.MULTILINE)
@@ -264,3 +264,75 @@ class CdrDecoder:
 
             return read_primitive
         return self._struct_reader(type_name, order, stack)
+
+
+class CdrPadding:
+    """Set the alignment bytes of a message's CDR to zero, the same walk of the schema as `CdrDecoder`.
+
+    A serializer leaves the bytes it skips to align a field as it found them in its buffer (rclpy's
+    ``serialize_message`` does), so the same message can serialize to different bytes from one call, or one
+    process, to the next. With its padding zeroed it is the same bytes wherever it was made (a dataset's bag
+    from a local worker or a Dask worker); the values are untouched.
+
+    Parameters
+    ----------
+    type_name, schema_text : str
+        As for `CdrDecoder`.
+    """
+
+    def __init__(self, type_name: str, schema_text: str) -> None:
+        self.type_name = type_name
+        self._structs = parse_schema(type_name, schema_text)
+        self._top = _qualify(type_name, "")
+
+    def __call__(self, data: bytes | bytearray) -> bytes:
+        buf = bytearray(data)
+        if len(buf) < _HEADER or buf[0] != 0 or buf[1] > 1:
+            raise CdrError(f"not a plain CDR message (encapsulation {bytes(buf[:2]).hex() or 'missing'})")
+        count = struct.Struct(("<" if buf[1] == 1 else ">") + "I")
+
+        def align(pos: int, size: int) -> int:
+            n = -(pos - _HEADER) % size
+            buf[pos:pos + n] = bytes(n)
+            return pos + n
+
+        def element(type_name: str, pos: int) -> int:
+            if type_name in _STRINGS:
+                pos = align(pos, 4)
+                (n,) = count.unpack_from(buf, pos)
+                return pos + 4 + (4 * n if type_name == "wstring" else n)
+            if type_name in _PRIMITIVES:
+                size = _PRIMITIVES[type_name][2]
+                return align(pos, size) + size
+            return struct_(type_name, pos)
+
+        def struct_(name: str, pos: int) -> int:
+            fields = self._structs.get(name)
+            if fields is None:
+                raise CdrError(f"the schema of {self.type_name} does not define {name}")
+            for f in fields or [_Field("structure_needs_at_least_one_member", "uint8", "")]:
+                if f.array == "":
+                    pos = element(f.type, pos)
+                    continue
+                if f.array == "seq":
+                    pos = align(pos, 4)
+                    (n,) = count.unpack_from(buf, pos)
+                    pos += 4
+                else:
+                    n = f.length
+                if f.type in _PRIMITIVES:
+                    size = _PRIMITIVES[f.type][2]
+                    pos = (align(pos, size) if n else pos) + n * size
+                else:
+                    for _ in range(n):
+                        pos = element(f.type, pos)
+            return pos
+
+        try:
+            end = struct_(self._top, _HEADER)
+        except struct.error as e:
+            raise CdrError(f"{self.type_name}: {' '.join(str(e).split())}") from None
+        if end > len(buf):
+            raise CdrError(f"{self.type_name}: the message ends {end - len(buf)} bytes early")
+        buf[end:] = bytes(len(buf) - end)  # the serializer's padding of the whole message to 4 bytes
+        return bytes(buf)

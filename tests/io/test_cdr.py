@@ -1,5 +1,6 @@
 """`rotor_rig.bag.cdr` against rclpy: every rig message type, and the standard types the rig records, decode
-from rclpy's serialized bytes (and from a big-endian copy) to the values of the message's fields."""
+from rclpy's serialized bytes (and from a big-endian copy) to the values of the message's fields; zeroing
+their padding (`CdrPadding`) keeps every value, and only padding changes."""
 
 from __future__ import annotations
 
@@ -14,7 +15,7 @@ rclpy_serialization = pytest.importorskip("rclpy.serialization")
 
 from nodes import topics  # noqa: E402
 from rotor_rig.bag import message_definition  # noqa: E402
-from rotor_rig.bag.cdr import CdrDecoder, CdrError  # noqa: E402
+from rotor_rig.bag.cdr import CdrDecoder, CdrError, CdrPadding  # noqa: E402
 
 
 def _fill(msg, seed: int):
@@ -83,6 +84,36 @@ def test_decodes_as_rclpy(msg_type):
     for seed, msg in enumerate((msg_type(), _fill(msg_type(), 1), _fill(msg_type(), 2))):
         data = rclpy_serialization.serialize_message(msg)
         _assert_same(decoder.decode(data), msg, msg_type.__name__ + f"#{seed}")
+
+
+@pytest.mark.parametrize("msg_type", TYPES, ids=lambda c: c.__name__)
+def test_zeroed_padding_keeps_every_value(msg_type):
+    type_name = next(t.type_name for t in (*topics.RECORDED, topics.FEATURES) if t.msgtype is msg_type)
+    padding = CdrPadding(type_name, message_definition(type_name).text)
+    for seed, msg in enumerate((msg_type(), _fill(msg_type(), 1), _fill(msg_type(), 2))):
+        data = rclpy_serialization.serialize_message(msg)
+        clean = padding(data)
+        assert len(clean) == len(data) and padding(clean) == clean
+        back = rclpy_serialization.deserialize_message(clean, msg_type)
+        _assert_same(CdrDecoder(type_name, message_definition(type_name).text).decode(clean), back)
+        _assert_same(CdrDecoder(type_name, message_definition(type_name).text).decode(clean), msg,
+                     msg_type.__name__ + f"#{seed}")
+        # Only bytes that were padding changed, and each became zero.
+        assert all(c == 0 for d, c in zip(data, clean, strict=True) if d != c)
+
+
+def test_padding_is_exactly_the_alignment_bytes():
+    # uint8 c, then float64 b (7 bytes to align), then a string of 2 + NUL and a float32 (1 byte), then the
+    # serializer's tail to a multiple of 4 (none here).
+    text = "uint8 c\nfloat64 b\nstring s\nfloat32 f"
+    body = (b"\x07" + b"\xaa" * 7 + np.array([1.5], "<f8").tobytes() + (3).to_bytes(4, "little") + b"hi\0"
+            + b"\xbb" + np.array([2.0], "<f4").tobytes())
+    clean = CdrPadding("p/msg/T", text)(b"\x00\x01\x00\x00" + body)
+    expect = (b"\x07" + b"\0" * 7 + np.array([1.5], "<f8").tobytes() + (3).to_bytes(4, "little") + b"hi\0"
+              + b"\0" + np.array([2.0], "<f4").tobytes())
+    assert clean == b"\x00\x01\x00\x00" + expect
+    with pytest.raises(CdrError):
+        CdrPadding("p/msg/T", text)(b"\x00\x01\x00\x00\x07")
 
 
 def test_big_endian():
