@@ -171,6 +171,14 @@ def check_event_topics(names: list[str]) -> list[str]:
     return list(dict.fromkeys(names))
 
 
+def _announced(node, name: str, namespace: str) -> bool:
+    """Whether the graph shows any writer of node ``name`` (False for a node that has just gone)."""
+    try:
+        return bool(node.get_publisher_names_and_types_by_node(name, namespace))
+    except Exception:  # rclpy's NodeNameNonExistentError: it left the graph between the two calls
+        return False
+
+
 def _run_profile(rig: RigWatcher, bag_dir: Path, duration: float, rtf: float,
                  timing: dict[str, float], user_nodes: int = 0) -> None:
     """Wait for the rig (and the ``user_nodes`` more nodes of ``--node`` in the graph), resume, follow the
@@ -192,9 +200,15 @@ def _run_profile(rig: RigWatcher, bag_dir: Path, duration: float, rtf: float,
 
     def ready() -> bool:
         state["missing"] = graph_gaps(node, need_subs, need_pubs, rig.clients)
-        others = [n for n, _ in node.get_node_names_and_namespaces() if n not in ours]
+        others = [(n, ns) for n, ns in node.get_node_names_and_namespaces() if n not in ours]
         if len(others) < user_nodes:
             state["missing"].append(f"the --node processes' nodes ({len(others)} of {user_nodes} up)")
+        # A node's name reaches the graph apart from its endpoints; until they have (its /rosout writer at
+        # least: a node announces them together), the simulator cannot match the subscriptions it may have,
+        # and a volatile reader misses what came before (a detector node heard nothing of a short run).
+        silent = [n for n, ns in others if not _announced(node, n, ns)]
+        if silent:
+            state["missing"].append("the endpoints of " + ", ".join(silent))
         return not state["missing"]
 
     rig.spin_until(ready, READY_TIMEOUT_S, lambda: "the rig: " + ", ".join(state["missing"]))
