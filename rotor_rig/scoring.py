@@ -338,8 +338,8 @@ def _is_bag_dir(path: Path) -> bool:
 
 
 def _find_runs(path: Path) -> list[tuple[Path, Path | None]]:
-    """(bag, scenario.json or None) for a scenario or run dir (holding bag/), a bag dir, an .mcap file or a
-    folder of scenario dirs."""
+    """(bag, scenario.json or None) for a scenario or run dir (holding bag/), a bag dir, an .mcap file, a
+    folder of scenario dirs or a dataset (`rotor-rig dataset`: its runs/)."""
     def one(bag: Path, sj: Path) -> list[tuple[Path, Path | None]]:
         return [(bag, sj if sj.exists() else None)]
 
@@ -349,8 +349,13 @@ def _find_runs(path: Path) -> list[tuple[Path, Path | None]]:
         return one(path, path.parent / "scenario.json")
     if (path / "bag").is_dir():
         return one(path / "bag", path / "scenario.json")
+    if (path / "dataset.json").is_file() and (path / "runs").is_dir():  # `rotor-rig dataset`'s layout
+        return _find_runs(path / "runs")
     runs = []
+    # A dataset run still being written (or cut short) is a .partial directory: not a run yet.
     for d in sorted(p for p in path.iterdir() if p.is_dir()) if path.is_dir() else ():
+        if d.suffix == ".partial":
+            continue
         if _is_bag_dir(d) or (d / "bag").is_dir():
             runs += _find_runs(d)
     if not runs:

@@ -2,9 +2,9 @@
 only part of ``rotor_rig`` that may start ROS, and only inside the rig commands (``up``, ``run``, ``cmd``).
 
 Modules: ``analysis`` (modes, campbell, critical), ``simulate`` (simulate, run-default), ``sweep``,
-``reproduce``, ``rig/`` (up, run, cmd on the ROS rig), ``diagnose``, ``score`` (scenarios, score), ``view``,
-``play``, ``info``, ``export``, ``bench``; ``_common`` holds the exit codes, the parser, the shared checks and
-the mapping of errors to exit codes.
+``reproduce``, ``rig/`` (up, run, cmd on the ROS rig), ``diagnose``, ``score`` (scenarios, score),
+``dataset``, ``view``, ``play``, ``info``, ``export``, ``bench``; ``_common`` holds the exit codes, the
+parser, the shared checks and the mapping of errors to exit codes.
 
 Every command reads the shipped preset, then ``--config FILE`` (a partial TOML file merged over it), then each
 ``--set section.key=value`` in order (:func:`rotor_rig.config.load_config`).
@@ -39,15 +39,29 @@ from ._common import EXIT_OK, EXIT_USAGE, PROG, Parser, config_options, run_with
 
 def build_parser() -> argparse.ArgumentParser:
     """The ``rotor-rig`` argument parser (one sub-command per analysis)."""
-    from . import analysis, bench, diagnose, export, info, play, reproduce, rig, score, simulate, sweep, view
+    from . import (
+        analysis,
+        bench,
+        dataset,
+        diagnose,
+        export,
+        info,
+        play,
+        reproduce,
+        rig,
+        score,
+        simulate,
+        sweep,
+        view,
+    )
 
     common = config_options()
     parser = Parser(prog=PROG, description="Virtual test rig of the dual-disk rotor of Nan et al. (2025).")
     parser.add_argument("--version", action="version", version=f"{PROG} {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
     # In this order in `rotor-rig --help`.
-    for module in (analysis, simulate, sweep, rig, diagnose, play, score, reproduce, view, info, export,
-                   bench):
+    for module in (analysis, simulate, sweep, rig, diagnose, play, score, dataset, reproduce, view, info,
+                   export, bench):
         module.add_parser(sub, common)
     return parser
 
