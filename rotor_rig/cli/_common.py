@@ -48,6 +48,16 @@ def config_options() -> Parser:
 # Argument checks shared by several commands (each raises a ConfigError naming the flag: exit 2)
 
 
+def add_worker_options(p: argparse.ArgumentParser) -> None:
+    """``--workers``, ``--scheduler``, ``--connect-timeout``: where a command's independent runs go."""
+    p.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="local processes (default: all cores)")
+    p.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
+                   help="run on this Dask distributed scheduler instead of local processes")
+    p.add_argument("--connect-timeout", type=float, default=10.0, metavar="S",
+                   help="seconds to reach the scheduler and then its first worker (default 10)")
+
+
 def check_workers(workers: int | None) -> None:
     """``--workers``: unset (all cores) or at least one process."""
     if workers is not None and workers < 1:

@@ -26,7 +26,7 @@ from typing import Any
 
 from ..config import RigConfig
 from ..errors import ClusterError, ConfigError, RotorRigError
-from ._common import check_workers, print_json
+from ._common import add_worker_options, check_workers, print_json
 
 DATASET_JSON = "dataset.json"
 INDEX = "index.parquet"
@@ -48,12 +48,7 @@ def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser)
                         "rub, gap_closure (default: all alike)")
     p.add_argument("--duration-s", type=float, default=6.0, metavar="T",
                    help="length of each run (s, default 6; the fault starts between T/3 and 0.6 T)")
-    p.add_argument("--workers", type=int, default=None, metavar="K",
-                   help="local processes (default: all cores)")
-    p.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
-                   help="run on this Dask distributed scheduler instead of local processes")
-    p.add_argument("--connect-timeout", type=float, default=10.0, metavar="S",
-                   help="seconds to reach the scheduler and then its first worker (default 10)")
+    add_worker_options(p)
     p.add_argument("--json", action="store_true",
                    help='print {"out", "n", "written", "skipped", "wall_s", ...} on stdout')
     p.set_defaults(func=generate_dataset, config=None, overrides=[])

@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING
 from ..config import RigConfig, validate_speed_rpm
 from ..errors import ConfigError
 from ..output_paths import check_output_dir
-from ._common import check_workers
+from ._common import add_worker_options, check_workers
 
 if TYPE_CHECKING:
     from ..sweeps import SweepSpec
@@ -51,12 +51,7 @@ def add_parser(sub: argparse._SubParsersAction, common: argparse.ArgumentParser)
                         "value, or never")
     p.add_argument("--rtol", type=float, default=1e-4,
                    help="integrator tolerance (default 1e-4; the period test needs a steady section)")
-    p.add_argument("--workers", type=int, default=None, metavar="N",
-                   help="local processes (default: all cores)")
-    p.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
-                   help="run on this Dask distributed scheduler instead of local processes")
-    p.add_argument("--connect-timeout", type=float, default=10.0, metavar="S",
-                   help="seconds to reach the scheduler and then its first worker (default 10)")
+    add_worker_options(p)
     p.add_argument("--show", default="", metavar="V[,V...]",
                    help="values to draw state plots for (orbit + stator, Poincaré, spectrum)")
     p.add_argument("--json", action="store_true",

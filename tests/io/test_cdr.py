@@ -77,27 +77,33 @@ TYPES = sorted({t.msgtype for t in topics.RECORDED} | {topics.FEATURES.msgtype, 
                key=lambda c: c.__name__)
 
 
+def _schema(msg_type) -> tuple[str, str]:
+    type_name = next(t.type_name for t in (*topics.RECORDED, topics.FEATURES) if t.msgtype is msg_type)
+    return type_name, message_definition(type_name).text
+
+
+def _samples(msg_type) -> tuple:
+    """A default message and two filled with values (every field set)."""
+    return msg_type(), _fill(msg_type(), 1), _fill(msg_type(), 2)
+
+
 @pytest.mark.parametrize("msg_type", TYPES, ids=lambda c: c.__name__)
 def test_decodes_as_rclpy(msg_type):
-    type_name = next(t.type_name for t in (*topics.RECORDED, topics.FEATURES) if t.msgtype is msg_type)
-    decoder = CdrDecoder(type_name, message_definition(type_name).text)
-    for seed, msg in enumerate((msg_type(), _fill(msg_type(), 1), _fill(msg_type(), 2))):
+    decoder = CdrDecoder(*_schema(msg_type))
+    for seed, msg in enumerate(_samples(msg_type)):
         data = rclpy_serialization.serialize_message(msg)
         _assert_same(decoder.decode(data), msg, msg_type.__name__ + f"#{seed}")
 
 
 @pytest.mark.parametrize("msg_type", TYPES, ids=lambda c: c.__name__)
 def test_zeroed_padding_keeps_every_value(msg_type):
-    type_name = next(t.type_name for t in (*topics.RECORDED, topics.FEATURES) if t.msgtype is msg_type)
-    padding = CdrPadding(type_name, message_definition(type_name).text)
-    for seed, msg in enumerate((msg_type(), _fill(msg_type(), 1), _fill(msg_type(), 2))):
+    decoder, padding = CdrDecoder(*_schema(msg_type)), CdrPadding(*_schema(msg_type))
+    for seed, msg in enumerate(_samples(msg_type)):
         data = rclpy_serialization.serialize_message(msg)
         clean = padding(data)
         assert len(clean) == len(data) and padding(clean) == clean
-        back = rclpy_serialization.deserialize_message(clean, msg_type)
-        _assert_same(CdrDecoder(type_name, message_definition(type_name).text).decode(clean), back)
-        _assert_same(CdrDecoder(type_name, message_definition(type_name).text).decode(clean), msg,
-                     msg_type.__name__ + f"#{seed}")
+        _assert_same(decoder.decode(clean), rclpy_serialization.deserialize_message(clean, msg_type))
+        _assert_same(decoder.decode(clean), msg, msg_type.__name__ + f"#{seed}")
         # Only bytes that were padding changed, and each became zero.
         assert all(c == 0 for d, c in zip(data, clean, strict=True) if d != c)
 
