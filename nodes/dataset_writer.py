@@ -12,13 +12,21 @@ from __future__ import annotations
 
 import json
 import shutil
+import signal
 from pathlib import Path
 from typing import Any
 
 from nodes.scenario_writer import write_scenario
+from nodes.supervisor import set_pdeathsig
 from rotor_rig.dataset import DatasetSpec, draw_scenario, run_id
 
 __all__ = ["write_run", "run_dir"]
+
+
+def die_with_parent() -> None:
+    """Initializer of a local worker process: end with the `rotor-rig dataset` that started it, however it
+    ends (a killed parent's pool would otherwise finish its run first). Its run stays ``.partial``."""
+    set_pdeathsig(signal.SIGTERM)
 
 
 def run_dir(root: str | Path, index: int) -> Path:

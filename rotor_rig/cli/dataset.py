@@ -129,7 +129,7 @@ def generate_dataset(args: argparse.Namespace, cfg: RigConfig) -> int:
 
 def _run(todo: list[int], root: str, spec_dict: dict, args: argparse.Namespace, got) -> str:
     """Write the runs ``todo``; ``got(index, doc)`` after each; returns where they ran."""
-    from nodes.dataset_writer import write_run
+    from nodes.dataset_writer import die_with_parent, write_run
 
     if not todo:
         return "nowhere (all runs complete)"
@@ -140,7 +140,8 @@ def _run(todo: list[int], root: str, spec_dict: dict, args: argparse.Namespace, 
 
     n_proc = min(args.workers or os.cpu_count() or 1, len(todo))
     # spawn, not fork: the parent may hold threads and numba state; each worker is a fresh interpreter.
-    pool = ProcessPoolExecutor(max_workers=n_proc, mp_context=get_context("spawn"))
+    pool = ProcessPoolExecutor(max_workers=n_proc, mp_context=get_context("spawn"),
+                               initializer=die_with_parent)
     try:
         pending = {pool.submit(write_run, root, spec_dict, i) for i in todo}
         while pending:
