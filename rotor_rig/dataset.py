@@ -30,7 +30,8 @@ import numpy as np
 from .errors import ConfigError
 from .scenarios import Scenario
 
-__all__ = ["KINDS", "DURATION_RANGE_S", "FaultsMix", "DatasetSpec", "draw_scenario", "run_id", "index_rows"]
+__all__ = ["KINDS", "DURATION_RANGE_S", "FaultsMix", "DatasetSpec", "draw_run", "draw_scenario", "run_id",
+           "index_rows"]
 
 DURATION_RANGE_S = (3.0, 600.0)  # a run's length: a steady start, the fault, time to see it
 N_RANGE = (1, 100_000)
@@ -179,13 +180,18 @@ def run_id(index: int) -> str:
 
 def draw_scenario(spec: DatasetSpec, index: int) -> Scenario:
     """Run ``index`` of the dataset: a function of (seed, index, faults mix, run length) only."""
+    return draw_run(spec, index)[1]
+
+
+def draw_run(spec: DatasetSpec, index: int) -> tuple[str, Scenario]:
+    """The fault kind drawn for run ``index`` and the run (`draw_scenario`)."""
     rng = np.random.default_rng([spec.seed, index])
     kind = spec.mix.draw(rng)
     profile, overrides, faults = KINDS[kind](rng, spec.duration_s)
     noise = float(rng.uniform(*NOISE_RANGE_M))
     runout, phase = float(rng.uniform(0.0, RUNOUT_MAX_M)), float(rng.uniform(0.0, 360.0))
     noise_seed = int(rng.integers(0, 2**31 - 1))
-    return Scenario(
+    return kind, Scenario(
         name=run_id(index), description=f"dataset seed {spec.seed}, run {index}: {kind}", profile=profile,
         overrides=overrides, noise_m=round(noise, 9), runout_m=(round(runout, 9),),
         runout_phase_deg=(round(phase, 1),), seed=noise_seed, faults=faults,
@@ -215,7 +221,7 @@ def index_rows(docs: Sequence[tuple[int, Mapping[str, Any]]], spec: DatasetSpec)
         cols["run_id"].append(rid)
         cols["index"].append(index)
         cols["seed"].append(spec.seed)
-        cols["fault_kind"].append(sc["description"].rsplit(": ", 1)[-1])
+        cols["fault_kind"].append(draw_run(spec, index)[0])
         cols["profile"].append(sc["profile"])
         cols["faults"].append(sc["faults"])
         cols["overrides"].append(json.dumps(sc["overrides"], sort_keys=True))

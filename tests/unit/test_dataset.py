@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from rotor_rig import cli
-from rotor_rig.dataset import KINDS, DatasetSpec, FaultsMix, draw_scenario
+from rotor_rig.dataset import KINDS, DatasetSpec, FaultsMix, draw_run, draw_scenario
 from rotor_rig.errors import ConfigError
 
 
@@ -27,11 +27,12 @@ def test_every_drawn_run_is_valid_and_the_mix_decides_the_kinds() -> None:
     spec = DatasetSpec(200, 1, FaultsMix.default())
     kinds = []
     for i in range(200):
-        sc = draw_scenario(spec, i)
+        kind, sc = draw_run(spec, i)
+        assert sc == draw_scenario(spec, i)
         sc.fault_schedule()  # every fault entry within its key's range, on this run's machine
         prof = sc.speed_profile()
         assert prof.duration_s == pytest.approx(spec.duration_s)
-        kinds.append(sc.description.rsplit(": ", 1)[-1])
+        kinds.append(kind)
         if kinds[-1] == "none":
             assert sc.faults == ""
         else:
@@ -39,7 +40,7 @@ def test_every_drawn_run_is_valid_and_the_mix_decides_the_kinds() -> None:
             assert spec.duration_s / 3 <= onset <= 0.6 * spec.duration_s
     assert set(kinds) == set(KINDS)  # 200 draws of six equally likely kinds
     only = DatasetSpec(30, 1, FaultsMix.from_mapping({"crack": 1, "preload": 0}))
-    assert {draw_scenario(only, i).description.rsplit(": ", 1)[-1] for i in range(30)} == {"crack"}
+    assert {draw_run(only, i)[0] for i in range(30)} == {"crack"}
 
 
 @pytest.mark.parametrize(("mix", "names"), [
