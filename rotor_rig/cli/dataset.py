@@ -102,10 +102,14 @@ def generate_dataset(args: argparse.Namespace, cfg: RigConfig) -> int:
     bar = ProgressBar("dataset (runs)")
     w0 = time.perf_counter()
     docs: dict[int, dict] = {}
+
+    def got(index: int, doc: dict) -> None:
+        docs[index] = doc
+        bar(len(done) + len(docs), spec.n)
+
     try:
         bar(len(done), spec.n)
-        where = _run(todo, str(out), spec.to_dict(), args, lambda i, doc: (docs.__setitem__(i, doc),
-                                                                          bar(len(done) + len(docs), spec.n)))
+        where = _run(todo, str(out), spec.to_dict(), args, got)
     finally:
         bar.close()
     wall = time.perf_counter() - w0
