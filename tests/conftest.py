@@ -27,6 +27,23 @@ if _WORKER and "NUMBA_CACHE_DIR" not in os.environ:
         _numba_config.CACHE_DIR = os.environ["NUMBA_CACHE_DIR"]
 
 
+@pytest.fixture(scope="session", autouse=True)
+def _warm_kernel_cache() -> None:
+    """Compile the solver kernel into this worker's numba cache before its first test.
+
+    On a clean clone the cache is empty, and whichever test first starts a simulator node would wait, under
+    its own timeouts, while that process compiled (a /rig/resume went unanswered for 10 s). Compiled here,
+    the nodes the tests start load the kernel from the cache.
+    """
+    from rotor_rig.config import load_config
+    from rotor_rig.model import build_model
+    from rotor_rig.reduced_model import reduce_model
+    from rotor_rig.solver.simulator import Simulator
+    from rotor_rig.speed import SpeedProfile
+
+    Simulator(reduce_model(build_model(load_config())), SpeedProfile.constant(3000.0)).advance(0.002)
+
+
 @pytest.fixture
 def ros_domain_id() -> Iterator[int]:
     with claimed_domain() as domain:

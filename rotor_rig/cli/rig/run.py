@@ -216,7 +216,9 @@ def _run_profile(rig: RigWatcher, bag_dir: Path, duration: float, rtf: float,
     # recorder's readers, so nothing it publishes from the resume on is lost to discovery.
     rig.spin_until(lambda: committed_counts(bag_dir).get(topics.STATS.name, 0) > 0, READY_TIMEOUT_S,
                    "the recorder to record the simulator's /rig/stats")
-    rig.call("/rig/resume", Trigger.Request())
+    # The simulator answers once its start is computed: on the first run after an install (or a change of the
+    # kernel) numba compiles it then, for seconds to minutes on a loaded machine.
+    rig.call("/rig/resume", Trigger.Request(), timeout_s=READY_TIMEOUT_S)
     t0 = time.monotonic()
     n_resumed = len(rig.stats)
     bar = ProgressBar("rig run (sim s)")
