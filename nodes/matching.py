@@ -10,7 +10,8 @@ from rclpy.publisher import Publisher
 # How long a writer that has matched a reader waits before sending what that reader must not miss. The reader
 # matches the writer on its own discovery, often a little later, and a volatile reader drops what was sent
 # before (a bag lacked a command sent at once, every acknowledgement awaited: acknowledged as not wanted).
-READER_SETTLE_S = 1.0
+# 1 s was not always enough on a loaded 2-core machine (a clean clone's bag lacked a refused fault command).
+READER_SETTLE_S = 2.0
 
 
 def writers_matched(node: Node, publishers: Mapping[str, Publisher], awaited: Iterable[str]) -> bool:
