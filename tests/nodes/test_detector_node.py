@@ -35,7 +35,10 @@ def test_a_detector_node_runs_in_the_rig_and_its_recorded_events_are_scored(ros_
     node = (f"{sys.executable} {REPO / 'examples' / 'amplitude_node.py'} --ros-args -p threshold_m:="
             f"{THRESHOLD_M} -p events_topic:={TOPIC}")
     before = {p.pid for p in psutil.process_iter()}
-    res = _rotor_rig("run", "--profile", PROFILE, "--rtf", "0", "--out", str(run_dir), "--json",
+    # In real time, as a detector node runs on a live rig: as fast as possible (--rtf 0) the 4.25 s took
+    # 0.8 s on a loaded machine, and the node, still working through its backlog, was stopped with the rig
+    # before it reached the rub (its log empty).
+    res = _rotor_rig("run", "--profile", PROFILE, "--rtf", "1", "--out", str(run_dir), "--json",
                      "--domain-id", str(ros_domain_id), "--node", node, "--events-topic", TOPIC, env=ros_env)
     assert res.returncode == 0, res.stderr[-3000:]
     summary = json.loads(res.stdout)
