@@ -13,6 +13,7 @@ from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from multiprocessing import get_context
+from typing import Any
 
 from .config import RigConfig, config_to_dict
 from .errors import ClusterError, ConfigError, RotorRigError
@@ -218,19 +219,9 @@ def _run_dask(address: str, cfg_dict: dict, spec: SweepSpec, tick: Callable[[int
     import threading
     import uuid
 
-    from distributed import Client
     from distributed import wait as dask_wait
 
-    try:
-        client = Client(address, timeout=connect_timeout_s)
-    except (OSError, TimeoutError) as err:
-        raise ClusterError(f"cannot connect to the Dask scheduler at {address}: {_one_line(err)}") from None
-    with client:
-        try:
-            client.wait_for_workers(1, timeout=connect_timeout_s)
-        except (OSError, TimeoutError):
-            raise ClusterError(f"the Dask scheduler at {address} has no workers "
-                               f"(waited {connect_timeout_s:g} s)") from None
+    with connect_cluster(address, connect_timeout_s) as client:
         n_threads = sum(client.nthreads().values()) or 1
         tasks = plan_tasks(spec, n_threads)
         # Events arrive on the client's event-loop thread; count them there, tick from this thread.
@@ -265,13 +256,32 @@ def _run_dask(address: str, cfg_dict: dict, spec: SweepSpec, tick: Callable[[int
                     raise
                 except Exception as err:  # a worker that cannot import rotor_rig, a lost worker
                     raise ClusterError(f"a sweep task failed on the Dask cluster at {address}: "
-                                       f"{type(err).__name__}: {_one_line(err)}") from None
+                                       f"{type(err).__name__}: {one_line(err)}") from None
         finally:
             client.unsubscribe_topic(topic)
     return results, f"dask {address} ({n_threads} worker threads)"
 
 
-def _one_line(err: BaseException) -> str:
+def connect_cluster(address: str, connect_timeout_s: float) -> Any:
+    """A `distributed.Client` of the scheduler at ``address`` that has at least one worker; `ClusterError`
+    (one line) when it cannot be reached or has no worker within ``connect_timeout_s`` each."""
+    from distributed import Client
+
+    try:
+        client = Client(address, timeout=connect_timeout_s)
+    except (OSError, TimeoutError) as err:
+        raise ClusterError(f"cannot connect to the Dask scheduler at {address}: {one_line(err)}") from None
+    try:
+        client.wait_for_workers(1, timeout=connect_timeout_s)
+    except (OSError, TimeoutError):
+        client.close()
+        raise ClusterError(f"the Dask scheduler at {address} has no workers "
+                           f"(waited {connect_timeout_s:g} s)") from None
+    return client
+
+
+def one_line(err: BaseException) -> str:
+    """An exception's message on one line (its type's name if it has none)."""
     return " ".join(str(err).split()) or type(err).__name__
 
 

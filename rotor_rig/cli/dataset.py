@@ -162,21 +162,14 @@ def _run(todo: list[int], root: str, spec_dict: dict, args: argparse.Namespace, 
 
 
 def _run_dask(todo: list[int], root: str, spec_dict: dict, args: argparse.Namespace, got) -> str:
-    from distributed import Client, as_completed
+    from distributed import as_completed
 
     from nodes.dataset_writer import write_run
 
+    from ..sweep_runner import connect_cluster, one_line
+
     address = args.scheduler
-    try:
-        client = Client(address, timeout=args.connect_timeout)
-    except (OSError, TimeoutError) as err:
-        raise ClusterError(f"cannot connect to the Dask scheduler at {address}: {err}") from None
-    with client:
-        try:
-            client.wait_for_workers(1, timeout=args.connect_timeout)
-        except (OSError, TimeoutError):
-            raise ClusterError(f"the Dask scheduler at {address} has no workers "
-                               f"(waited {args.connect_timeout:g} s)") from None
+    with connect_cluster(address, args.connect_timeout) as client:
         n_threads = sum(client.nthreads().values()) or 1
         futures = [client.submit(write_run, root, spec_dict, i, pure=False) for i in todo]
         for fut in as_completed(futures):
@@ -186,7 +179,7 @@ def _run_dask(todo: list[int], root: str, spec_dict: dict, args: argparse.Namesp
                 raise
             except Exception as err:  # a worker that cannot import rotor_rig or write to DIR, a lost worker
                 raise ClusterError(f"a dataset run failed on the Dask cluster at {address}: "
-                                   f"{type(err).__name__}: {' '.join(str(err).split())}") from None
+                                   f"{type(err).__name__}: {one_line(err)}") from None
     return f"dask {address} ({n_threads} worker threads)"
 
 
