@@ -17,14 +17,17 @@ import json
 import os
 import subprocess
 import sys
+import tempfile
 import time
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
 from rotor_rig.config import load_config
 from rotor_rig.model import build_model
 from rotor_rig.reduced_model import reduce_model
+from rotor_rig.simulate import run_constant_speed, save_npz
 from rotor_rig.solver.simulator import Simulator
 from rotor_rig.speed import SpeedProfile
 
@@ -38,6 +41,9 @@ class Case:
     overrides: tuple[str, ...] = ()
     whirl: bool = False
 
+
+SIMULATE_RPM = 5200.0
+SIMULATE_MAX_ADDED = 0.15  # issue 14: simulate adds at most 15 % to its integrator's time
 
 CASES = (
     Case("5200 rpm nominal", 5200.0),
@@ -93,6 +99,29 @@ def time_to_first_chunk() -> float:
     return time.perf_counter() - t0
 
 
+def simulate_overhead(cfg, quick: bool = False, repeats: int = 5) -> dict:
+    """What `simulate` adds to its integrator's time: ``run_constant_speed`` plus ``save_npz`` at 5200 rpm
+    (200 transient revolutions, 2 s recorded at the probe rate; 20 and 0.2 s ``quick``), best of
+    ``repeats``, against the integrator's own wall time in the same run (``summary["wall_s"]``: the kernel
+    calls and the loop around them)."""
+    transient, duration = (20, 0.2) if quick else (200, 2.0)
+    red = reduce_model(build_model(cfg))
+    best = None
+    with tempfile.TemporaryDirectory() as tmp:
+        for k in range(1 if quick else repeats):
+            wall = time.perf_counter()
+            result = run_constant_speed(cfg, SIMULATE_RPM, duration, transient, reduced=red)
+            save_npz(result, Path(tmp) / f"run{k}.npz")  # a new file, as a user's run writes
+            wall = time.perf_counter() - wall
+            integrator = result.summary["wall_s"]
+            if best is None or wall - integrator < best[0] - best[1]:
+                best = (wall, integrator)
+    wall, integrator = best
+    return {"speed_rpm": SIMULATE_RPM, "transient_revs": transient, "duration_s": duration, "wall_s": wall,
+            "integrator_s": integrator, "added_fraction": (wall - integrator) / integrator,
+            "required_max_fraction": SIMULATE_MAX_ADDED}
+
+
 def run(quick: bool = False, config: str | None = None, overrides: tuple[str, ...] = ()) -> dict:
     """Run every case on the base configuration (``config`` file plus ``overrides``); return the figures."""
     transient, revs = (60, 32) if quick else (150, 64)
@@ -130,6 +159,7 @@ def run(quick: bool = False, config: str | None = None, overrides: tuple[str, ..
         "baseline": {"name": f"full FE model ({baseline['dof']} DOF), scipy RK45, 5200 rpm", **baseline},
         "speedup_vs_baseline_5200": results[0]["rtf"] / baseline["rtf"],
         "time_to_first_chunk_s": time_to_first_chunk(),
+        "simulate_overhead": simulate_overhead(cfg, quick),
     }
     return out
 
@@ -161,6 +191,12 @@ def main(argv: list[str] | None = None) -> int:
                   f"(reference {r['whirl_order_ref']:.4f}X), "
                   f"amplitude error {r['whirl_amplitude_error']:.1e}")
     print(f"fresh process to first 10-ms chunk (numba cache warm): {res['time_to_first_chunk_s']:.2f} s")
+    o = res["simulate_overhead"]
+    verdict = "meets" if o["added_fraction"] <= o["required_max_fraction"] else "MISSES"
+    print(f"simulate at {o['speed_rpm']:g} rpm ({o['transient_revs']} transient revolutions, "
+          f"{o['duration_s']:g} s recorded, .npz written): {o['wall_s']:.3f} s, its integrator "
+          f"{o['integrator_s']:.3f} s: adds {100 * o['added_fraction']:.0f} %; {verdict} the "
+          f"<= {100 * o['required_max_fraction']:.0f} % requirement")
     return 0
 
 

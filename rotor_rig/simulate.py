@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from . import __version__
-from .arrays import readonly
+from .arrays import frozen, readonly
 from .config import PROBE_RATE_RANGE_HZ, RigConfig, config_from_dict, config_to_dict, validate_speed_rpm
 from .errors import ConfigError
 from .faults import FaultSchedule, parse_faults
@@ -33,7 +33,7 @@ from .fe.assembly import X, Y
 from .model import build_model
 from .reduced_model import ReducedModel, reduce_model
 from .signal.spectrum import dominant_lines, order_spectrum
-from .solver.simulator import Chunk, Simulator
+from .solver.simulator import Simulator
 from .speed import SpeedProfile
 
 __all__ = ["ARRAY_FIELDS", "MAX_SOLVER_STEPS", "SimulationResult", "available_memory_bytes",
@@ -43,10 +43,6 @@ __all__ = ["ARRAY_FIELDS", "MAX_SOLVER_STEPS", "SimulationResult", "available_me
 N_LINES = 5
 MIN_LINE_REL = 0.01
 POINTS_PER_REV = 64
-# Simulated seconds per kernel call. The compiled kernel does not look at signals, so a long run in one call
-# could not be interrupted; chunking costs nothing in accuracy (the Simulator's samples do not depend on
-# chunk length, MODEL.md §11.3).
-CHUNK_S = 0.5
 
 
 @dataclass(frozen=True)
@@ -115,7 +111,8 @@ ARRAY_FIELDS: tuple[str, ...] = tuple(f.name for f in dataclasses.fields(Simulat
 # an hour or more of integration. Longer runs are refused up front rather than left to look like a hang.
 MAX_SOLVER_STEPS = 1.0e8
 # Memory used up to the first figure, in float64 values per recorded sample: the chunk (t, q, v, Ω, φ:
-# 2n + 3) in the pieces and again joined, plus the result arrays and their temporaries (about 30).
+# 2n + 3), plus the result arrays and their temporaries (about 30). The transient keeps no samples
+# (`Simulator.skip_samples`).
 _FLOATS_PER_SAMPLE_EXTRA = 30
 
 
@@ -186,7 +183,7 @@ def size_text(n_bytes: float) -> str:
     raise AssertionError("unreachable")
 
 
-def check_output_memory(n_coordinates: int, duration_s: float, transient_s: float, fs_hz: float,
+def check_output_memory(n_coordinates: int, duration_s: float, fs_hz: float,
                         available_bytes: int | None = None) -> None:
     """Refuse a run whose sample buffers would not fit in memory, before any of them is allocated.
 
@@ -194,8 +191,8 @@ def check_output_memory(n_coordinates: int, duration_s: float, transient_s: floa
     ----------
     n_coordinates : int
         Reduced coordinates n of the model (a sample holds 2n values).
-    duration_s, transient_s : float
-        Recorded and transient time [s]; the transient is integrated in pieces of :data:`CHUNK_S`.
+    duration_s : float
+        Recorded time [s] (the transient keeps no samples).
     fs_hz : float
         Output sample rate [Hz].
     available_bytes : int, optional
@@ -204,24 +201,16 @@ def check_output_memory(n_coordinates: int, duration_s: float, transient_s: floa
     Raises
     ------
     ConfigError
-        Key ``"duration_s"`` when the recording is too large, ``"fs_hz"`` when a transient piece is.
+        Key ``"duration_s"`` when the recording is too large.
     """
     limit = available_memory_bytes() if available_bytes is None else available_bytes
-    per_chunk_sample = 8 * (2 * n_coordinates + 3)
     n_rec = duration_s * fs_hz
-    recorded = n_rec * (2 * per_chunk_sample + 8 * _FLOATS_PER_SAMPLE_EXTRA)
-    n_piece = min(transient_s, CHUNK_S) * fs_hz
-    transient = 2 * n_piece * per_chunk_sample  # the kept piece and the next one
-    if max(recorded, transient) <= limit:
-        return
-    if recorded >= transient:
+    recorded = n_rec * 8 * (2 * n_coordinates + 3 + _FLOATS_PER_SAMPLE_EXTRA)
+    if recorded > limit:
         raise ConfigError("duration_s", duration_s,
                           f"a recording that fits in memory: {n_rec:.3g} samples at {fs_hz:g} Hz need about "
                           f"{size_text(recorded)}, more than the {size_text(limit)} available (shorten "
                           "duration_s or lower fs_hz)")
-    raise ConfigError("fs_hz", fs_hz, f"a sample rate whose transient pieces fit in memory: {n_piece:.3g} "
-                                      f"samples per {CHUNK_S:g}-s piece need about {size_text(transient)}, "
-                                      f"more than the {size_text(limit)} available")
 
 
 def run_constant_speed(cfg: RigConfig, speed_rpm: float, duration_s: float, transient_revs: float = 0,
@@ -270,19 +259,17 @@ def run_constant_speed(cfg: RigConfig, speed_rpm: float, duration_s: float, tran
     faults.check(cfg)
     red = reduced if reduced is not None else reduce_model(build_model(cfg))
     transient_s = transient_revs * 60.0 / speed if transient_revs > 0 else 0.0
-    check_output_memory(red.n, duration_s, transient_s, cfg.solver.probe_rate_hz if fs_hz is None else fs_hz)
+    check_output_memory(red.n, duration_s, cfg.solver.probe_rate_hz if fs_hz is None else fs_hz)
     sim = Simulator(red, SpeedProfile.constant(speed), fs_hz=fs_hz, rtol=rtol,
                     params=faults.parameters_at(cfg, 0.0))
     faults.apply(sim, cfg)
     if transient_revs > 0:
-        _advance(sim, transient_s, keep=False)
-    chunk = _advance(sim, duration_s, keep=True)
-    d1, d2 = cfg.disk1.node, cfg.disk2.node
-    b1, b2 = red.model.bearing_nodes
-    x1, y1 = sim.node_xy(chunk, d1)
-    x2, y2 = sim.node_xy(chunk, d2)
-    bx1, by1 = sim.node_xy(chunk, b1)
-    bx2, by2 = sim.node_xy(chunk, b2)
+        sim.skip(transient_s)
+    chunk = sim.advance(duration_s)
+    d2 = cfg.disk2.node
+    xy = sim.nodes_xy(chunk, [cfg.disk1.node, d2, *red.model.bearing_nodes])
+    xy.flags.writeable = False  # its rows are the result's arrays (`frozen` keeps views of it)
+    x1, y1, x2, y2, bx1, by1, bx2, by2 = xy
     rub = sim.contact(chunk)
     arrays = {
         "t_s": chunk.t_s,
@@ -303,7 +290,7 @@ def run_constant_speed(cfg: RigConfig, speed_rpm: float, duration_s: float, tran
         "rub_penetration_m": rub.penetration_m,
         "rub_friction_torque_nm": rub.friction_torque_nm,
     }
-    arrays = {k: readonly(v) for k, v in arrays.items()}
+    arrays = {k: frozen(v) for k, v in arrays.items()}  # fresh arrays: read-only without a copy
     st = sim.stats
     summary = summarize(arrays, cfg, speed_rpm=speed, transient_revs=transient_revs, fs_hz=sim.fs_hz)
     summary.update({
@@ -316,27 +303,6 @@ def run_constant_speed(cfg: RigConfig, speed_rpm: float, duration_s: float, tran
                    for e in faults.entries],
     })
     return SimulationResult(**arrays, config=cfg, summary=summary, faults=faults)
-
-
-def _advance(sim: Simulator, duration_s: float, *, keep: bool) -> Chunk:
-    """Advance ``duration_s`` (whole samples) in pieces of at most :data:`CHUNK_S`; join them if ``keep``."""
-    n_total = int(round(duration_s * sim.fs_hz))
-    per_call = max(1, int(round(CHUNK_S * sim.fs_hz)))
-    pieces: list[Chunk] = []
-    done = 0
-    while done < n_total or not pieces:
-        n = min(per_call, n_total - done)
-        piece = sim.advance_samples(n)
-        done += n
-        if keep or not pieces:
-            pieces.append(piece)
-        else:
-            pieces[0] = piece  # a transient piece is dropped as soon as the next one exists
-    if len(pieces) == 1:
-        return pieces[0]
-    fields = ("t_s", "q", "v", "keyphasor_t_s", "keyphasor_q", "keyphasor_v", "speed_rad_s", "phase_rad")
-    joined = {f: np.concatenate([getattr(p, f) for p in pieces]) for f in fields}
-    return Chunk(fs_hz=sim.fs_hz, **joined)
 
 
 def summarize(arrays: dict[str, np.ndarray], cfg: RigConfig, *, speed_rpm: float, transient_revs: float,

@@ -415,22 +415,59 @@ class Simulator:
             step size collapses (a mean step below ``H_MEAN_MIN_S`` and below T_rev /
             ``COLLAPSE_STEPS_PER_REV`` over ``COLLAPSE_WINDOW`` steps).
         """
-        n_samples = int(round(duration_s * self.fs_hz))
-        if n_samples < 0 or not np.isfinite(duration_s):
+        return self.advance_samples(self._samples_in(duration_s))
+
+    def skip(self, duration_s: float) -> None:
+        """Integrate ``duration_s`` (rounded to whole samples) as `advance` does, keeping no samples: a
+        transient to discard costs no output memory (`skip_samples`)."""
+        self.skip_samples(self._samples_in(duration_s))
+
+    def _samples_in(self, duration_s: float) -> int:
+        n_samples = int(round(duration_s * self.fs_hz)) if np.isfinite(duration_s) else -1
+        if n_samples < 0:
             raise ConfigError("duration_s", duration_s, "a finite number >= 0 (s)")
-        return self.advance_samples(n_samples)
+        return n_samples
 
     def advance_samples(self, n_samples: int) -> Chunk:
         """Integrate until ``n_samples`` more output samples exist; see `advance`."""
         n = self.reduced.n
         k0 = int(self._counters[kn.IS_NEXT_SAMPLE])
         out = np.empty((n_samples, 2 * n))
+        kp_t, kp_z = self._keyphasor_buffers(k0 + n_samples)
+        got, got_kp = self._integrate(k0 + n_samples, out, kp_t, kp_z, keep=True)
         p = self._profile
-        t_end = (k0 + n_samples) / self.fs_hz
+        t = np.arange(k0, k0 + got) / self.fs_hz
+        return Chunk(
+            t_s=t, q=out[:got, :n], v=out[:got, n:], fs_hz=self.fs_hz,
+            keyphasor_t_s=kp_t[:got_kp].copy(), keyphasor_q=kp_z[:got_kp, :n].copy(),
+            keyphasor_v=kp_z[:got_kp, n:].copy(), speed_rad_s=p.omega(t), phase_rad=p.phase(t),
+        )
+
+    def skip_samples(self, n_samples: int) -> None:
+        """Integrate as `advance_samples` does, keeping none of the samples (a transient to discard).
+
+        The same steps and the same state afterwards; every kernel call writes its samples over the last
+        call's in one small buffer, so a long transient costs no output memory.
+        """
+        n = self.reduced.n
+        k0 = int(self._counters[kn.IS_NEXT_SAMPLE])
+        piece = max(1, int(round(COLLAPSE_PIECE_S * self.fs_hz)))
+        kp_t, kp_z = self._keyphasor_buffers(min(k0 + n_samples, k0 + piece))
+        self._integrate(k0 + n_samples, np.empty((min(n_samples, piece), 2 * n)), kp_t, kp_z, keep=False)
+
+    def _keyphasor_buffers(self, k_end: int) -> tuple[np.ndarray, np.ndarray]:
+        """Room for every keyphasor instant up to sample ``k_end`` (exclusive), with a margin."""
+        t_end = k_end / self.fs_hz
+        p = self._profile
         revs = (p.phase(t_end + 0.05) - p.phase(self._step_control[kn.TS_TPREV])) / (2 * np.pi)
         n_kp = int(revs) + 8
-        kp_t = np.empty(n_kp)
-        kp_z = np.empty((n_kp, 2 * n))
+        return np.empty(n_kp), np.empty((n_kp, 2 * self.reduced.n))
+
+    def _integrate(self, k_end: int, out: np.ndarray, kp_t: np.ndarray, kp_z: np.ndarray, *, keep: bool
+                   ) -> tuple[int, int]:
+        """Kernel calls until sample ``k_end``: into consecutive rows of ``out``, ``kp_t``, ``kp_z``
+        (``keep``), or each call over the previous one's (then each buffer must hold one call's rows)."""
+        p = self._profile
         tab = self._tab
         steps0, fev0 = int(self._counters[kn.IS_STEPS]), int(self._counters[kn.IS_FEVALS])
         rej0 = int(self._counters[kn.IS_REJECTED])
@@ -438,7 +475,7 @@ class Simulator:
         # Kernel calls of at most COLLAPSE_PIECE_S, writing into consecutive rows of the same buffers: the
         # steps do not depend on where a call ends, so the samples are those of one call.
         piece = max(1, int(round(COLLAPSE_PIECE_S * self.fs_hz)))
-        k_end = k0 + n_samples
+        k0 = int(self._counters[kn.IS_NEXT_SAMPLE])
         got = got_kp = 0
         while self._counters[kn.IS_STATUS] == kn.STATUS_OK:
             self._apply_due_parameters()
@@ -455,8 +492,9 @@ class Simulator:
                 self._torsion_rub_input, p.knots_t, p.knots_omega, p.knots_phase, tab.a,
                 tab.c, tab.m, tab.e, tab.alpha, tab.gamma_i, tab.new_f, tab.gamma, tab.error_order,
                 self._scale, self.fs_hz, end, out[got:], kp_t[got_kp:], kp_z[got_kp:], self._stats)
-            got += g
-            got_kp += g_kp
+            if keep:
+                got += g
+                got_kp += g_kp
             if self._counters[kn.IS_STATUS] == kn.STATUS_OK:
                 self._check_collapse()
                 self._apply_due_parameters()
@@ -476,13 +514,8 @@ class Simulator:
         self.stats.rejected += int(self._counters[kn.IS_REJECTED]) - rej0
         self.stats.rhs_evaluations += int(self._counters[kn.IS_FEVALS]) - fev0
         self.stats.wall_s += wall
-        self.stats.simulated_s += n_samples / self.fs_hz
-        t = np.arange(k0, k0 + got) / self.fs_hz
-        return Chunk(
-            t_s=t, q=out[:got, :n], v=out[:got, n:], fs_hz=self.fs_hz,
-            keyphasor_t_s=kp_t[:got_kp].copy(), keyphasor_q=kp_z[:got_kp, :n].copy(),
-            keyphasor_v=kp_z[:got_kp, n:].copy(), speed_rad_s=p.omega(t), phase_rad=p.phase(t),
-        )
+        self.stats.simulated_s += (k_end - k0) / self.fs_hz
+        return got, got_kp
 
     def _check_collapse(self) -> None:
         """Close the collapse-check window once it holds COLLAPSE_WINDOW steps; mark a collapse in the
@@ -667,6 +700,13 @@ class Simulator:
         """Physical x, y (m) of 1-based ``node`` at the chunk's samples."""
         red = self.reduced
         return chunk.q @ red.physical(node, X), chunk.q @ red.physical(node, Y)
+
+    def nodes_xy(self, chunk: Chunk, nodes: list[int]) -> np.ndarray:
+        """Physical x, y (m) of each 1-based node in ``nodes`` at the chunk's samples, shape (2 len(nodes),
+        N): rows x, y of the first node, then of the next (one product for all, each row contiguous)."""
+        red = self.reduced
+        basis = np.stack([red.physical(node, k) for node in nodes for k in (X, Y)])
+        return basis @ chunk.q.T
 
     def _parameter_spans(self, chunk: Chunk) -> list[tuple[slice, ForceParameters]]:
         """The chunk's samples split by the parameters in force at each (a change at T acts at t >= T)."""

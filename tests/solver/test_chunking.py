@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from rotor_rig.config import load_config
+from rotor_rig.errors import ConfigError
 from rotor_rig.model import build_model
 from rotor_rig.reduced_model import reduce_model
 from rotor_rig.solver.simulator import Chunk, Simulator
@@ -61,6 +62,30 @@ def test_chunk_lengths_do_not_matter(reduced, name: str) -> None:
     assert odd.t_s == many.t_s == one.t_s == 1.0
     # The sample grid is absolute and contiguous.
     np.testing.assert_array_equal(ref["t_s"], np.arange(25600) / 25600.0)
+
+
+@pytest.mark.parametrize("name", sorted(PROFILES))
+def test_skipped_samples_leave_the_same_state(reduced, name: str) -> None:
+    """A transient skipped (no samples kept, one small buffer rewritten) takes the steps an advance takes:
+    the run after it is bit-identical."""
+    prof = PROFILES[name]()
+    kept = Simulator(reduced, prof)
+    kept.advance(0.53)
+    skipped = Simulator(reduced, prof)
+    skipped.skip(0.53)
+    assert skipped.t_s == kept.t_s
+    work = (skipped.stats.steps, skipped.stats.rhs_evaluations)
+    assert work == (kept.stats.steps, kept.stats.rhs_evaluations)
+    assert skipped.stats.simulated_s == kept.stats.simulated_s
+    assert_identical(concat([kept.advance(0.2)]), concat([skipped.advance(0.2)]))
+
+
+def test_skip_refuses_a_bad_duration(reduced) -> None:
+    sim = Simulator(reduced, PROFILES["const5200"]())
+    for bad in (-0.1, float("nan"), float("inf")):
+        with pytest.raises(ConfigError) as info:
+            sim.skip(bad)
+        assert info.value.key == "duration_s"
 
 
 @pytest.mark.parametrize("name", sorted(PROFILES))

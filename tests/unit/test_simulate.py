@@ -14,6 +14,8 @@ from rotor_rig.errors import ConfigError
 from rotor_rig.model import build_model
 from rotor_rig.reduced_model import reduce_model
 from rotor_rig.simulate import ARRAY_FIELDS, load_npz, run_constant_speed, save_npz
+from rotor_rig.solver.simulator import Simulator
+from rotor_rig.speed import SpeedProfile
 
 CONTRACT_KEYS = {"max_disk2_radius_m", "contact_fraction", "max_eccentricity_ratio", "spectral_lines", "rtf",
                  "speed_rpm", "duration_s", "transient_revs", "poincare_points", "steps", "rejected_steps"}
@@ -64,13 +66,17 @@ def test_summary_contract(short_run) -> None:
     assert set(s["spectral_lines"][0]) == {"order", "amplitude_m"}
 
 
-def test_chunking_does_not_change_the_samples(reduced, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_the_transient_changes_no_sample(reduced) -> None:
+    """The transient is skipped (`Simulator.skip`), not recorded and dropped: the recording is the one a
+    simulator that kept every sample gives."""
     cfg = reduced.model.config
     a = run_constant_speed(cfg, 5200.0, 0.05, 3, fs_hz=5000.0, reduced=reduced)
-    monkeypatch.setattr(simulate, "CHUNK_S", 0.0071)
-    b = run_constant_speed(cfg, 5200.0, 0.05, 3, fs_hz=5000.0, reduced=reduced)
-    for name in ARRAY_FIELDS:
-        assert np.array_equal(getattr(a, name), getattr(b, name)), name
+    sim = Simulator(reduced, SpeedProfile.constant(5200.0), fs_hz=5000.0)
+    sim.advance(3 * 60.0 / 5200.0)
+    chunk = sim.advance(0.05)
+    np.testing.assert_array_equal(a.t_s, chunk.t_s)
+    np.testing.assert_array_equal(a.disk2_x_m, chunk.q @ reduced.physical(cfg.disk2.node, 0))
+    assert all(not getattr(a, name).flags.writeable for name in ARRAY_FIELDS)
 
 
 def test_less_than_a_revolution_has_no_lines(reduced) -> None:
@@ -117,15 +123,11 @@ def test_work_and_memory_are_bounded_up_front(reduced, kwargs: dict, key: str, f
 
 def test_memory_estimate_names_the_part_that_does_not_fit() -> None:
     gib = 1 << 30
-    # 1 s at 1 MHz: 1e6 samples of 2 x 18 values, twice, plus the result arrays: 0.8 GiB.
-    simulate.check_output_memory(18, 1.0, 0.0, 1e6, available_bytes=gib)
+    # 1 s at 1 MHz: 1e6 samples of 2 x 18 + 3 values, plus the result arrays: 0.51 GiB.
+    simulate.check_output_memory(18, 1.0, 1e6, available_bytes=gib)
     with pytest.raises(ConfigError) as info:
-        simulate.check_output_memory(18, 2.0, 0.0, 1e6, available_bytes=gib)
-    assert info.value.key == "duration_s" and "1.61 GiB, more than the 1 GiB available" in str(info.value)
-    # A long transient at a high rate: its 0.5-s pieces, not the short recording, are what do not fit.
-    with pytest.raises(ConfigError) as info:
-        simulate.check_output_memory(18, 0.01, 100.0, 1e6, available_bytes=gib // 4)
-    assert info.value.key == "fs_hz" and "0.5-s piece" in str(info.value)
+        simulate.check_output_memory(18, 2.0, 1e6, available_bytes=gib)
+    assert info.value.key == "duration_s" and "1.03 GiB, more than the 1 GiB available" in str(info.value)
 
 
 def test_largest_allowed_work_is_accepted() -> None:
