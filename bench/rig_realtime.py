@@ -39,6 +39,8 @@ from rotor_rig.bag.reader import committed_counts
 SPEED_RPM = 3750.0
 WARMUP_S = 3.0
 LADDER = (2.0, 4.0, 6.0, 8.0, 12.0)
+IDLE_WINDOW_S = 5.0  # the paused simulator's CPU is measured over this long
+IDLE_CPU_MAX = 0.02  # issue 14: a paused or stopped-at-end simulator uses < 2 % of a core
 LATE_FRACTION = 0.05  # a sustained pace loses its timing in host stalls only, not by falling behind
 
 
@@ -171,6 +173,7 @@ class Rig:
         deadline = time.monotonic() + 60.0
         while committed_counts(self.bag_dir).get("/rig/probes", 0) < final and time.monotonic() < deadline:
             self.spin_for(0.5)
+        idle = self.idle_cpu(IDLE_WINDOW_S)
         for p in self.procs[1:]:
             _stop(p)
         _stop(self.procs[0])
@@ -178,7 +181,20 @@ class Rig:
         self.rclpy.try_shutdown()
         indices = _bag_indices(self.bag_dir)
         gaps = sum(1 for a, b in zip(indices, indices[1:], strict=False) if b - a != 256)
-        return {"blocks_in_bag": len(indices), "gaps": gaps, "chunks_published": final}
+        return {"blocks_in_bag": len(indices), "gaps": gaps, "chunks_published": final, **idle}
+
+    def idle_cpu(self, seconds: float) -> dict:
+        """CPU time per wall second of the paused simulator and of the speed node over ``seconds``: a
+        simulator paused, or stopped at its stop_at_s (the same state), should cost next to nothing."""
+        import psutil
+
+        procs = {"paused_simulator_cpu": psutil.Process(self.procs[1].pid),
+                 "idle_speed_node_cpu": psutil.Process(self.procs[2].pid)}
+        t0 = {k: sum(p.cpu_times()[:2]) for k, p in procs.items()}
+        w0 = time.monotonic()
+        self.spin_for(seconds)
+        wall = time.monotonic() - w0
+        return {k: (sum(p.cpu_times()[:2]) - t0[k]) / wall for k, p in procs.items()}
 
 
 def _stop(p: subprocess.Popen) -> None:
@@ -262,6 +278,10 @@ def main(argv: list[str] | None = None) -> int:
     print(f"real time held over {rt['wall_s']:.0f} s: {'yes' if rt['late_chunks'] == 0 else 'NO'} "
           f"({rt['late_chunks']} late of {rt['chunks']} chunks; an idle probe process saw "
           f"{rt['host_stalls']} host stalls > 8 ms, the worst {rt['host_worst_stall_ms']:.0f} ms)")
+    idle = max(c["paused_simulator_cpu"] for c in out["cases"])
+    print(f"paused simulator (after each window, {IDLE_WINDOW_S:g} s): at most {100 * idle:.1f} % of a core "
+          f"({'meets' if idle < IDLE_CPU_MAX else 'MISSES'} < {100 * IDLE_CPU_MAX:g} %); the idle speed node "
+          f"{100 * max(c['idle_speed_node_cpu'] for c in out['cases']):.1f} %")
     print(f"highest sustainable fast-forward factor (ladder {', '.join(f'{x:g}' for x in LADDER)}): "
           f"{sustainable:g}; as fast as possible: RTF {asap['rtf']:.2f} "
           f"({asap['rtf'] / base:.3f} of the library)")

@@ -549,10 +549,33 @@ class RigConfig:
         ConfigError
             On an unknown section or key, or an invalid value.
         """
-        data = config_to_dict(self)
-        for key, value in overrides.items():
-            _set_dotted(data, key, value)
-        return _build(data)
+        changed: dict[str, dict[str, object]] = {}
+        for dotted, value in overrides.items():
+            name, key = _split_dotted(dotted, value)
+            changed.setdefault(name, {})[key] = value
+        if "shaft" in changed:  # node numbers are checked against the mesh: everything again
+            data = config_to_dict(self)
+            for name, values in changed.items():
+                data[name].update(values)
+            return _build(data)
+        # Only the keys that change are checked: every other value is this configuration's, valid already.
+        # (A fault ramp makes a configuration per millisecond of ramp, so a full rebuild each time would cost
+        # more than the simulation.)
+        n_el = self.shaft.n_elements
+        sections = {name: getattr(self, name) for name in _SECTIONS}
+        for name, values in changed.items():
+            rules = {f.name: f.metadata["rule"] for f in dataclasses.fields(sections[name])}
+            checked = {}
+            for key, value in values.items():
+                dotted = f"{name}.{key}"
+                checked[key] = _coerce(dotted, value, rules[key], n_el)
+                _check_range(dotted, checked[key], rules[key], n_el)
+            sections[name] = dataclasses.replace(sections[name], **checked)
+        out = object.__new__(RigConfig)  # not __post_init__: each value above is checked
+        for name, section in sections.items():
+            object.__setattr__(out, name, section)
+        _check_across_sections(out)
+        return out
 
 
 # ----------------------------------------------------------------------------------------------------------
@@ -667,6 +690,11 @@ def _validate(cfg: RigConfig) -> None:
     for name in _SECTIONS:
         if name != "shaft":
             _check_section(name, getattr(cfg, name), n_el)
+    _check_across_sections(cfg)
+
+
+def _check_across_sections(cfg: RigConfig) -> None:
+    """The rules that tie values of different keys together."""
     s = cfg.solver
     if not s.min_speed_rpm < s.max_speed_rpm:
         raise ConfigError(
@@ -784,12 +812,18 @@ def _merge(base: dict[str, dict[str, object]], update: Mapping[str, object]) -> 
 
 
 def _set_dotted(data: dict[str, dict[str, object]], dotted: str, value: object) -> None:
+    name, key = _split_dotted(dotted, value)
+    data.setdefault(name, {})[key] = value
+
+
+def _split_dotted(dotted: str, value: object) -> tuple[str, str]:
+    """(section, key) of a known ``section.key``; a `ConfigError` naming it otherwise."""
     parts = dotted.split(".")
     if len(parts) != 2 or not all(parts):
         raise ConfigError(dotted, value, "a dotted key 'section.key'; sections: " + ", ".join(_SECTIONS))
     name, key = parts
     _check_key(name, key)
-    data.setdefault(name, {})[key] = value
+    return name, key
 
 
 def _build(data: Mapping[str, Mapping[str, object]]) -> RigConfig:

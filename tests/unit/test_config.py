@@ -205,6 +205,34 @@ def test_with_overrides(cfg: RigConfig) -> None:
         cfg.with_overrides({"rub.stiff": 1.0})
 
 
+@pytest.mark.parametrize("overrides", [
+    {"rub.clearance": 0.3e-3}, {"disk2.eccentricity": 1e-3, "disk2.phase_deg": 30},
+    {"bearing.nodes": [2, 13]}, {"stator.offset_x": 1e-4, "bearing1.preload_n": 100},
+    {"solver.method": "rodas3"}, {"shaft.n_elements": 20, "disk2.node": 21, "rub.node": 21},
+    {"solver.max_speed_rpm": 50.0}, {"rub.clearance": -1.0}, {"crack.stiffness_loss": 0.7},
+    {"bearing.nodes": [2, 99]}, {"shaft.n_elements": 10}, {"disk1.node": 99}, {"solver.method": "x"},
+    {"gravity.enabled": 1}, {"disk1.eccentricity": float("nan")},
+])
+def test_with_overrides_is_a_full_rebuild(cfg: RigConfig, overrides: dict) -> None:
+    """Only the changed keys are checked (a ramp makes a configuration per millisecond): the result, or
+    the error, must be the one a configuration built and validated from scratch gives."""
+    data = config_to_dict(cfg)
+    for dotted, value in overrides.items():
+        name, key = dotted.split(".")
+        data[name][key] = value
+    try:
+        expected: object = config_from_dict(data)
+    except ConfigError as e:
+        expected = str(e)
+    try:
+        got: object = cfg.with_overrides(overrides)
+    except ConfigError as e:
+        got = str(e)
+    assert got == expected
+    if isinstance(got, RigConfig):
+        assert got.with_overrides({}) == got
+
+
 def test_n_nodes_follows_mesh() -> None:
     cfg = load_config(overrides=["shaft.n_elements=20", "disk2.node=21", "rub.node=21"])
     assert cfg.n_nodes == 21
