@@ -1,5 +1,5 @@
-"""``python -m bench [solver|faults|sweep|rig|diagnostics|view|soak] [flags]``: run the benchmarks, print
-figures.
+"""``python -m bench [solver|faults|sweep|rig|dataset|diagnostics|view|soak] [flags]``: run the benchmarks,
+print figures.
 
 Without a name all but the soak run (it takes an hour by default), the solver's first; flags such as
 ``--quick`` and ``--json`` go to each.
@@ -9,11 +9,20 @@ from __future__ import annotations
 
 import sys
 
-from . import diagnostics, fault_cost, rig_realtime, soak, solver_rtf, sweep_speed, view_convert
+from . import (
+    dataset_throughput,
+    diagnostics,
+    fault_cost,
+    rig_realtime,
+    soak,
+    solver_rtf,
+    sweep_speed,
+    view_convert,
+)
 
 BENCHMARKS = {"solver": solver_rtf.main, "faults": fault_cost.main, "sweep": sweep_speed.main,
-              "rig": rig_realtime.main, "diagnostics": diagnostics.main, "view": view_convert.main,
-              "soak": soak.main}
+              "rig": rig_realtime.main, "dataset": dataset_throughput.main, "diagnostics": diagnostics.main,
+              "view": view_convert.main, "soak": soak.main}
 NOT_BY_DEFAULT = ("soak",)
 
 

@@ -18,6 +18,8 @@ Conventions (MODEL.md §2: x horizontal, y vertical up, both in the plane of the
 
 from __future__ import annotations
 
+import functools
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
@@ -30,6 +32,7 @@ from .solver.simulator import Chunk, Simulator
 GAP_VOLTS = -10.0  # mean gap voltage (V)
 SENSITIVITY_V_PER_M = 7.87e3  # API 670 probe sensitivity, 7.87 V/mm of gap
 NOISE_BLOCK = 1024  # samples per noise-generator block (the counter unit; no effect on the values' law)
+NOISE_BLOCKS_CACHED = 256  # the blocks last drawn (2 MiB): every channel's current one, many times over
 
 
 @dataclass(frozen=True, slots=True)
@@ -85,10 +88,10 @@ class Runout:
 
     def reading(self, phase_rad: np.ndarray, angle_deg: float) -> np.ndarray:
         """Runout seen by a probe at ``angle_deg`` when the shaft is at phase ``phase_rad`` (m)."""
-        beta = np.deg2rad(angle_deg) - np.asarray(phase_rad, dtype=float)
-        theta = np.deg2rad(self.phases_deg) if self.phases_deg else np.zeros(len(self.amplitudes_m))
+        beta = math.radians(angle_deg) - np.asarray(phase_rad, dtype=float)
         out = np.zeros_like(beta)
-        for h, (amp, th) in enumerate(zip(self.amplitudes_m, theta, strict=True), start=1):
+        for h, amp in enumerate(self.amplitudes_m, start=1):
+            th = math.radians(self.phases_deg[h - 1]) if self.phases_deg else 0.0
             out += amp * np.cos(h * beta + th)
         return out
 
@@ -217,10 +220,19 @@ def white_noise(seed: int, channel: int, k0: int, n: int) -> np.ndarray:
         return out
     b0, b1 = k0 // NOISE_BLOCK, (k0 + n - 1) // NOISE_BLOCK
     for b in range(b0, b1 + 1):
-        ss = np.random.SeedSequence(seed, spawn_key=(channel, b))
-        block = np.random.Generator(np.random.Philox(ss)).standard_normal(NOISE_BLOCK)
+        block = _noise_block(seed, channel, b)
         lo, hi = max(k0, b * NOISE_BLOCK), min(k0 + n, (b + 1) * NOISE_BLOCK)
         out[lo - k0:hi - k0] = block[lo - b * NOISE_BLOCK:hi - b * NOISE_BLOCK]
+    return out
+
+
+@functools.lru_cache(maxsize=NOISE_BLOCKS_CACHED)
+def _noise_block(seed: int, channel: int, block: int) -> np.ndarray:
+    """Block ``block`` of one channel's noise (read-only). Cached: a 10-ms chunk at 25.6 kHz is a quarter of
+    a block, and making the generator costs more than drawing from it."""
+    ss = np.random.SeedSequence(seed, spawn_key=(channel, block))
+    out = np.random.Generator(np.random.Philox(ss)).standard_normal(NOISE_BLOCK)
+    out.flags.writeable = False
     return out
 
 

@@ -8,6 +8,7 @@ piecewise-linear speed, so the keyphasor instants φ = 2πk are exact too.
 
 from __future__ import annotations
 
+import bisect
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -125,6 +126,8 @@ class SpeedProfile:
 
     def phase(self, t: np.ndarray | float) -> np.ndarray | float:
         """φ(t) in rad (exact integral of Ω)."""
+        if np.ndim(t) == 0:
+            return self._phase_at(float(t))
         ta = np.atleast_1d(np.asarray(t, dtype=float))
         kt, kw, kp = self.knots_t, self.knots_omega, self.knots_phase
         i = np.clip(np.searchsorted(kt, ta, side="right") - 1, 0, len(kt) - 1)
@@ -135,6 +138,18 @@ class SpeedProfile:
         s = ta - kt[i]
         out = kp[i] + kw[i] * s + 0.5 * acc * s * s
         return out if np.ndim(t) else float(out[0])
+
+    def _phase_at(self, t: float) -> float:
+        """`phase` of one time: the same arithmetic in Python floats (the same bits), without the ten array
+        operations that cost 40 µs for one value."""
+        kt, kw, kp = self.knots_t, self.knots_omega, self.knots_phase
+        n = len(kt)
+        i = min(max(bisect.bisect_right(kt, t) - 1, 0), n - 1)
+        acc = 0.0
+        if i < n - 1 and t >= kt[0]:
+            acc = float((kw[i + 1] - kw[i]) / (kt[i + 1] - kt[i]))
+        s = t - float(kt[i])
+        return float(kp[i] + kw[i] * s + 0.5 * acc * s * s)
 
     def spliced(self, t_apply_s: float, knots_t: Sequence[float],
                 knots_omega: Sequence[float]) -> SpeedProfile:

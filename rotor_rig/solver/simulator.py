@@ -196,7 +196,7 @@ class Simulator:
         self._counters = np.zeros(kn.IS_SIZE, dtype=np.int64)
         self._counters[kn.IS_NEXT_SAMPLE] = int(np.ceil(profile.knots_t[0] * self.fs_hz - 1e-9))
         self._k_first = int(self._counters[kn.IS_NEXT_SAMPLE])
-        self._params_log = [(self._k_first, params)]
+        self._log_start(self._k_first)
         self._window = (float(self._step_control[kn.TS_T]), 0)  # start of the collapse-check window
         self._collapse = ""
         self._counters[kn.IS_NEXT_REV] = int(np.floor(profile.knots_phase[0] / (2 * np.pi))) + 1
@@ -558,7 +558,12 @@ class Simulator:
         if not np.isfinite(at) or k / self.fs_hz <= t_int:
             raise ValueError(f"a parameter change at t = {at_s} s, but the integrator is at {t_int:.9f} s: "
                              f"the earliest is {self.earliest_change_s:.9f} s")
-        self._pending = sorted([c for c in self._pending if c[0] != k] + [(k, params)], key=lambda c: c[0])
+        # In time order, one change per instant (a ramp schedules a thousand: no sort of the whole list).
+        i = bisect.bisect_left(self._pending, k, key=lambda c: c[0])
+        if i < len(self._pending) and self._pending[i][0] == k:
+            self._pending[i] = (k, params)
+        else:
+            self._pending.insert(i, (k, params))
 
     def clear_parameter_changes(self, from_s: float) -> None:
         """Drop the scheduled parameter changes at or after ``from_s`` (rounded to a sample instant, as
@@ -573,11 +578,22 @@ class Simulator:
             _, params = self._pending.pop(0)
             self._params = params
             self._kernel_params, self._unbalance_input = self._pack_forces(params)
-            self._params_log.append((self._first_sample_after(self.integrator_t_s), params))
+            self._log_parameters(self._first_sample_after(self.integrator_t_s))
             # The next step starts from the derivative under the new laws (its first stage, the torsion's
             # starting torque), evaluated as the kernel evaluates a step's end (the matrix at the step's
             # start speed).
             self._restart_derivative()
+
+    def _log_start(self, k: int) -> None:
+        """Start the log of the parameters in force: the present ones from sample ``k`` (and before)."""
+        self._params_log: list[tuple[int, ForceParameters, np.ndarray]] = []
+        self._params_log_k: list[int] = []  # the entries' first samples, for bisection
+        self._log_parameters(k)
+
+    def _log_parameters(self, k: int) -> None:
+        """The present parameters (and their packed kernel vector) are in force from sample ``k`` on."""
+        self._params_log.append((k, self._params, self._kernel_params))
+        self._params_log_k.append(k)
 
     def _restart_derivative(self) -> None:
         """Recompute the derivative and rub torque at the integrator's time, as at the end of a step."""
@@ -665,7 +681,7 @@ class Simulator:
             self._params = state.parameters
             self._kernel_params, self._unbalance_input = self._pack_forces(state.parameters)
         self._pending = []
-        self._params_log = [(int(self._counters[kn.IS_NEXT_SAMPLE]), self._params)]
+        self._log_start(int(self._counters[kn.IS_NEXT_SAMPLE]))
         self._tors[:] = state.torsion
         self._stats[:] = state.stats
         self._window = (float(self._step_control[kn.TS_T]), int(self._counters[kn.IS_STEPS]))
@@ -708,32 +724,33 @@ class Simulator:
         basis = np.stack([red.physical(node, k) for node in nodes for k in (X, Y)])
         return basis @ chunk.q.T
 
-    def _parameter_spans(self, chunk: Chunk) -> list[tuple[slice, ForceParameters]]:
-        """The chunk's samples split by the parameters in force at each (a change at T acts at t >= T)."""
+    def _parameter_spans(self, chunk: Chunk) -> list[tuple[slice, ForceParameters, np.ndarray]]:
+        """The chunk's samples split by the parameters in force at each (a change at T acts at t >= T), with
+        each span's packed kernel parameters."""
         k = np.rint(chunk.t_s * chunk.fs_hz)
         log = self._params_log
         if len(k) == 0:
-            return [(slice(0, 0), self._params)]
+            return [(slice(0, 0), self._params, self._kernel_params)]
         # Only the entries whose span can meet the chunk (a ramp leaves thousands in the log).
-        starts = [k_from for k_from, _ in log]
+        starts = self._params_log_k
         first = max(0, bisect.bisect_right(starts, k[0]) - 1)
         last = bisect.bisect_right(starts, k[-1])
         spans = []
         for i in range(first, last):
-            k_from, params = log[i]
+            k_from, params, fp = log[i]
             # The first entry also covers anything earlier (a chunk from before a `restore`).
             lo = 0 if i == 0 else int(np.searchsorted(k, k_from))
             k_to = log[i + 1][0] if i + 1 < len(log) else np.inf
             hi = int(np.searchsorted(k, k_to))
             if hi > lo:
-                spans.append((slice(lo, hi), params))
-        return spans or [(slice(0, len(k)), self._params)]
+                spans.append((slice(lo, hi), params, fp))
+        return spans or [(slice(0, len(k)), self._params, self._kernel_params)]
 
     def eccentricity_ratios(self, chunk: Chunk) -> np.ndarray:
         """Journal eccentricity ratio e/C of each bearing at the samples, shape (N, 2)."""
         b = self._bidx
         clearance = np.empty(len(chunk.q))
-        for span, params in self._parameter_spans(chunk):
+        for span, params, _ in self._parameter_spans(chunk):
             clearance[span] = params.bearing.clearance
         return np.stack([np.hypot(chunk.q[:, b[0]], chunk.q[:, b[1]]),
                          np.hypot(chunk.q[:, b[2]], chunk.q[:, b[3]])], axis=1) / clearance[:, None]
@@ -745,7 +762,7 @@ class Simulator:
         if self.reduced.has_flexible_stator:
             return chunk.q[:, b[6]].copy(), chunk.q[:, b[7]].copy()
         x, y = np.empty(len(chunk.q)), np.empty(len(chunk.q))
-        for span, params in self._parameter_spans(chunk):
+        for span, params, _ in self._parameter_spans(chunk):
             x[span], y[span] = params.stator_offset_m
         return x, y
 
@@ -765,8 +782,7 @@ class Simulator:
             svx, svy = v[:, b[6]].copy(), v[:, b[7]].copy()
         else:
             svx = svy = np.zeros(len(q))
-        for span, params in self._parameter_spans(chunk):
-            fp = self._kernel_params if params is self._params else self._pack_forces(params)[0]
+        for span, _, fp in self._parameter_spans(chunk):
             kn.rub_series(q[span, b[4]].copy(), q[span, b[5]].copy(), v[span, b[4]].copy(),
                           v[span, b[5]].copy(), sx[span], sy[span], svx[span], svy[span],
                           chunk.speed_rad_s[span], fp, pn[span], pen[span], mz[span])

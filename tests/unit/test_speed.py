@@ -39,8 +39,9 @@ def test_phase_is_the_integral_of_speed():
     for t in [0.0, 0.1, 0.3, 0.9, 1.1, 2.0, 2.8, 3.5, 4.9]:
         ref, _ = quad(lambda s: float(p.omega(s)), 0.0, t, points=list(p.knots_t), limit=200)
         assert p.phase(t) == pytest.approx(ref, rel=1e-12, abs=1e-12)
-    ts = np.linspace(-0.1, 5.5, 50)
-    np.testing.assert_allclose(p.phase(ts), [p.phase(float(t)) for t in ts])
+    ts = np.concatenate([np.linspace(-0.1, 5.5, 5001), p.knots_t])
+    # One time at a time (Python floats) gives the array's values, bit for bit.
+    np.testing.assert_array_equal(p.phase(ts), [p.phase(float(t)) for t in ts])
     # Before the start and after the last knot the speed is held.
     assert p.phase(-0.1) == pytest.approx(-0.1 * 1000 * RPM)
     assert p.phase(5.5) - p.phase(5.4) == pytest.approx(0.1 * 3000 * RPM)
