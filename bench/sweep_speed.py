@@ -43,6 +43,7 @@ from rotor_rig.sweeps import SweepResult, SweepSpec, config_for, run_value
 
 TARGET_S = 60.0  # the issue's requirement for the full sweep on this 2-core machine
 AIM_S = 15.0
+REQUIRED_CONTINUATION_RATIO = 0.5  # issue 14: (a) at most half the sequential directions' wall time (e)
 
 
 def _spec(quick: bool, initial: str) -> SweepSpec:
@@ -112,9 +113,10 @@ def run(quick: bool = False, workers: int | None = None) -> dict:
     # while (a) and (b) pay for their fresh processes.
     run_sweep(cfg, SweepSpec.from_range("speed", 5200.0, 5200.0, 1.0, transient_revs=1, recorded_revs=32),
               workers=1)
-    a, _ = _timed(f"(a) continuation up + down, {n} cores", cfg, cont, n)
+    a, res_a = _timed(f"(a) continuation up + down, {n} cores", cfg, cont, n)
     b, res_b = _timed(f"(b) fixed initial conditions, {n} cores", cfg, fixed, n)
     c, res_c = _timed("(c) fixed initial conditions, 1 core", cfg, fixed, 1)
+    e, res_e = _timed("(e) continuation up, then down, 1 core", cfg, cont, 1)
     s = fixed
     return {
         "sweep": {"kind": s.kind, "start_rpm": s.values[0], "stop_rpm": s.values[-1], "values": len(s.values),
@@ -122,9 +124,13 @@ def run(quick: bool = False, workers: int | None = None) -> dict:
                   "chaos_revs": s.chaos_revs, "rtol": s.rtol, "lyapunov": s.lyapunov},
         "cpu_count": os.cpu_count(),
         "numba_threads": os.environ.get("NUMBA_NUM_THREADS", "unset"),
-        "cases": [a, b, c],
+        "cases": [a, b, c, e],
         "speedup_fixed": c["wall_s"] / b["wall_s"],
         "parallel_equals_single_core": res_b.same_runs(res_c),
+        # Issue 14 item 2: both directions against the two chains one after the other (the baseline).
+        "continuation_ratio_to_sequential": a["wall_s"] / e["wall_s"],
+        "continuation_parallel_equals_sequential": res_a.same_runs(res_e),
+        "required_continuation_ratio": REQUIRED_CONTINUATION_RATIO,
         "target_s": TARGET_S,
         "aim_s": AIM_S,
         "eccentricity_sweep": eccentricity_rebuild_vs_shared(cfg),
@@ -152,7 +158,7 @@ def main(argv: list[str] | None = None) -> int:
     for r in res["cases"]:
         print(f"{r['case']:42s} {r['runs']:5d} {r['processes']:5d} {r['wall_s']:8.2f} {r['per_run_ms']:7.1f} "
               f"{r['work_s']:7.2f} {r['efficiency']:6.2f} {r['cpu_s']:7.2f} {r['load_before']:5.2f}")
-    a, b, c = res["cases"]
+    a, b, c, e = res["cases"]
     print(f"speed-up of {b['processes']} processes over 1 (fixed, same {s['values']} values): "
           f"{res['speedup_fixed']:.2f}x ({b['wall_s']:.1f} s vs {c['wall_s']:.1f} s); results identical: "
           f"{'yes' if res['parallel_equals_single_core'] else 'NO'}")
@@ -163,11 +169,17 @@ def main(argv: list[str] | None = None) -> int:
         aim = "within" if r["wall_s"] <= res["aim_s"] else "above"
         print(f"{r['case']}: {verdict} the {res['target_s']:g}-s requirement, "
               f"{aim} the {res['aim_s']:g}-s aim")
+    ratio = res["continuation_ratio_to_sequential"]
+    verdict = "meets" if ratio <= res["required_continuation_ratio"] else "MISSES"
+    print(f"continuation, both directions: {ratio:.3f}x the sequential directions ({a['wall_s']:.1f} s vs "
+          f"{e['wall_s']:.1f} s); results identical: "
+          f"{'yes' if res['continuation_parallel_equals_sequential'] else 'NO'}; {verdict} the "
+          f"<= {res['required_continuation_ratio']:g}x requirement")
     print("classes (fixed): " + ", ".join(f"{k} {v}" for k, v in b["classes"].items()))
-    e = res["eccentricity_sweep"]
-    print(f"(d) eccentricity sweep, {e['values']} values, 1 process: rebuilding the model per value "
-          f"{e['rebuild_per_value_s']:.2f} s (before), one reduced model {e['shared_model_s']:.2f} s (now): "
-          f"{e['ratio']:.2f}x; results identical: {'yes' if e['identical'] else 'NO'}")
+    d = res["eccentricity_sweep"]
+    print(f"(d) eccentricity sweep, {d['values']} values, 1 process: rebuilding the model per value "
+          f"{d['rebuild_per_value_s']:.2f} s (before), one reduced model {d['shared_model_s']:.2f} s (now): "
+          f"{d['ratio']:.2f}x; results identical: {'yes' if d['identical'] else 'NO'}")
     return 0
 
 
