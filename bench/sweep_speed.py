@@ -3,14 +3,16 @@
 The sweep is the paper's (MODEL.md §12.1): 1000–8000 rpm in steps of 20 rpm (351 values), each value
 150 transient and 64 recorded revolutions (a non-periodic value is recorded for 256 revolutions in all,
 and gets a Lyapunov exponent where that vote decides its class), at the sweep's default integrator
-tolerance. Three runs of the same `run_sweep` call, each timed from the call to its return (process
+tolerance. Four runs of the same `run_sweep` call, each timed from the call to its return (process
 start-up, model reduction in every process, classification and result transfer included; writing files
 and figures not):
 
 * (a) continuation in both directions on all cores: 702 runs, one chain per direction;
 * (b) fixed initial conditions (each value from the static equilibrium) on all cores: 351 runs;
 * (c) the single-core figure: (b) again with ``workers=1``, in this process, on every value (no subset,
-  no scaling).
+  no scaling);
+* (e) continuation in both directions again, the two chains one after the other in one process: the
+  baseline of the performance issue, which asks for (a) <= 0.5 (e); the two must give identical runs.
 
 The ratio is (c)/(b), the same work on one core and on all. Then (d), an eccentricity sweep (0.1–0.8 mm,
 8 values, fixed starts, short runs) in this process, timed twice: the old path, rebuilding and re-reducing
