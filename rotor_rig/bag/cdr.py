@@ -274,6 +274,11 @@ class CdrPadding:
     process, to the next. With its padding zeroed it is the same bytes wherever it was made (a dataset's bag
     from a local worker or a Dask worker); the values are untouched.
 
+    The walk remembers the layout it found: where each string and sequence length was and what it said, and
+    which bytes were padding. Where the lengths repeat (a rig's messages keep their names and sizes), the
+    next message of the same size has the same layout, which checking those lengths in order proves: every
+    field's position follows from the lengths before it. Then only the padding is zeroed, with no walk.
+
     Parameters
     ----------
     type_name, schema_text : str
@@ -284,22 +289,41 @@ class CdrPadding:
         self.type_name = type_name
         self._structs = parse_schema(type_name, schema_text)
         self._top = _qualify(type_name, "")
+        # (size, encapsulation byte, [(position, length read)], [(start, end) of padding], end of the data)
+        self._layout: tuple[int, int, list[tuple[int, int]], list[tuple[int, int]], int] | None = None
 
     def __call__(self, data: bytes | bytearray) -> bytes:
         buf = bytearray(data)
         if len(buf) < _HEADER or buf[0] != 0 or buf[1] > 1:
             raise CdrError(f"not a plain CDR message (encapsulation {bytes(buf[:2]).hex() or 'missing'})")
         count = struct.Struct(("<" if buf[1] == 1 else ">") + "I")
+        if self._layout is not None and self._same_layout(buf, count):
+            for lo, hi in self._layout[3]:
+                buf[lo:hi] = bytes(hi - lo)
+            end = self._layout[4]
+            buf[end:] = bytes(len(buf) - end)
+            return bytes(buf)
+        lengths: list[tuple[int, int]] = []
+        zeroed: list[tuple[int, int]] = []
+
+        def length_at(pos: int) -> int:
+            (n,) = count.unpack_from(buf, pos)
+            lengths.append((pos, n))
+            return n
 
         def align(pos: int, size: int) -> int:
             n = -(pos - _HEADER) % size
-            buf[pos:pos + n] = bytes(n)
+            if n:
+                if pos + n > len(buf):  # a slice past the end would lengthen the buffer
+                    raise CdrError(f"{self.type_name}: the message ends {pos + n - len(buf)} bytes early")
+                buf[pos:pos + n] = bytes(n)
+                zeroed.append((pos, pos + n))
             return pos + n
 
         def element(type_name: str, pos: int) -> int:
             if type_name in _STRINGS:
                 pos = align(pos, 4)
-                (n,) = count.unpack_from(buf, pos)
+                n = length_at(pos)
                 return pos + 4 + (4 * n if type_name == "wstring" else n)
             if type_name in _PRIMITIVES:
                 size = _PRIMITIVES[type_name][2]
@@ -316,7 +340,7 @@ class CdrPadding:
                     continue
                 if f.array == "seq":
                     pos = align(pos, 4)
-                    (n,) = count.unpack_from(buf, pos)
+                    n = length_at(pos)
                     pos += 4
                 else:
                     n = f.length
@@ -324,6 +348,9 @@ class CdrPadding:
                     size = _PRIMITIVES[f.type][2]
                     pos = (align(pos, size) if n else pos) + n * size
                 else:
+                    if n > len(buf) - pos:  # each element takes a byte at least: a corrupt length
+                        raise CdrError(f"{self.type_name}: a sequence of {n} {f.type} in "
+                                       f"{len(buf) - pos} bytes")
                     for _ in range(n):
                         pos = element(f.type, pos)
             return pos
@@ -335,4 +362,15 @@ class CdrPadding:
         if end > len(buf):
             raise CdrError(f"{self.type_name}: the message ends {end - len(buf)} bytes early")
         buf[end:] = bytes(len(buf) - end)  # the serializer's padding of the whole message to 4 bytes
+        self._layout = (len(buf), buf[1], lengths, zeroed, end)
         return bytes(buf)
+
+    def _same_layout(self, buf: bytearray, count: struct.Struct) -> bool:
+        """Whether ``buf`` has the remembered layout: the same size and byte order, and at each remembered
+        length position the same length (the first is where it was, since nothing variable precedes it;
+        then by induction each next one)."""
+        size, order, lengths, _, _ = self._layout  # type: ignore[misc]
+        if len(buf) != size or buf[1] != order:
+            return False
+        unpack_from = count.unpack_from
+        return all(unpack_from(buf, pos)[0] == n for pos, n in lengths)

@@ -108,6 +108,69 @@ def test_zeroed_padding_keeps_every_value(msg_type):
         assert all(c == 0 for d, c in zip(data, clean, strict=True) if d != c)
 
 
+@pytest.mark.parametrize("msg_type", TYPES, ids=lambda c: c.__name__)
+def test_a_remembered_layout_zeroes_what_a_walk_zeroes(msg_type):
+    """One CdrPadding over many messages (its remembered layout, checked by the lengths) against a fresh one
+    per message (a full walk), with other garbage in the padding each time."""
+    reused = CdrPadding(*_schema(msg_type))
+    rng = np.random.default_rng(3)
+    for seed, msg in [*enumerate(_samples(msg_type))] * 3:
+        data = bytearray(rclpy_serialization.serialize_message(msg))
+        walked = CdrPadding(*_schema(msg_type))(bytes(data))
+        for i in _padding_bytes(msg_type, walked):  # new garbage in every padding byte
+            data[i] = int(rng.integers(1, 256))
+        assert reused(bytes(data)) == walked, f"{msg_type.__name__}#{seed}"
+
+
+def _padding_bytes(msg_type, clean: bytes) -> list[int]:
+    """The bytes a full walk sets back to zero when they are not (each tried alone)."""
+    out = []
+    for i in range(4, len(clean)):
+        if clean[i] != 0:
+            continue
+        trial = bytearray(clean)
+        trial[i] = 0xFF
+        try:
+            if CdrPadding(*_schema(msg_type))(bytes(trial)) == clean:
+                out.append(i)
+        except CdrError:
+            pass
+    return out
+
+
+def test_a_layout_of_the_same_size_with_other_lengths_is_walked_again():
+    # Two strings whose lengths trade places: the same size, the padding before the float64 elsewhere.
+    text = "string a\nstring b\nfloat64 x"
+
+    def cdr(a: bytes, b: bytes, garbage: int) -> bytes:
+        body = len(a).to_bytes(4, "little") + a
+        body += bytes([garbage]) * (-len(body) % 4) + len(b).to_bytes(4, "little") + b
+        body += bytes([garbage]) * (-len(body) % 8) + np.array([1.5], "<f8").tobytes()
+        return b"\x00\x01\x00\x00" + body
+
+    padding = CdrPadding("p/msg/T", text)
+    first, second = cdr(b"abcde\0", b"x\0", 0xAA), cdr(b"x\0", b"abcde\0", 0xBB)
+    assert len(first) == len(second)
+    assert padding(first) == cdr(b"abcde\0", b"x\0", 0)
+    assert padding(second) == cdr(b"x\0", b"abcde\0", 0)
+    assert padding(first) == cdr(b"abcde\0", b"x\0", 0)
+
+
+@pytest.mark.parametrize("msg_type", TYPES, ids=lambda c: c.__name__)
+def test_a_corrupt_length_is_an_error_not_a_longer_buffer(msg_type):
+    """Each string or sequence length in turn made huge: the walk stops with CdrError (it used to extend
+    the buffer while aligning past its end, until memory ran out)."""
+    msg = _samples(msg_type)[2]
+    clean = rclpy_serialization.serialize_message(msg)
+    walker = CdrPadding(*_schema(msg_type))
+    walker(clean)
+    for pos, _ in walker._layout[2]:  # the lengths the walk read
+        bad = bytearray(clean)
+        bad[pos:pos + 4] = (0xFFFFFFF0).to_bytes(4, "little")
+        with pytest.raises(CdrError):
+            CdrPadding(*_schema(msg_type))(bytes(bad))
+
+
 def test_padding_is_exactly_the_alignment_bytes():
     # uint8 c, then float64 b (7 bytes to align), then a string of 2 + NUL and a float32 (1 byte), then the
     # serializer's tail to a multiple of 4 (none here).
