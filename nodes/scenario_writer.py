@@ -55,7 +55,8 @@ def write_scenario(sc: Scenario, out_dir: str | Path) -> dict[str, Any]:
     # the same scenario is the same file, chunk for chunk, however fast the process that wrote it.
     with BagWriter(out / "bag", metadata={CONFIG_RECORD: machine}, flush_interval_s=NO_TIMED_COMMITS_S,
                    custom_data={f"{CONFIG_RECORD}.{k}": v for k, v in machine.items()}) as bag:
-        ch = {t.name: bag.add_topic(t.name, t.type_name, t.bag_qos()) for t in WRITTEN}
+        ch = {t.name: bag.add_topic(t.name, t.type_name, t.bag_qos(), commit=False) for t in WRITTEN}
+        bag.flush()  # one commit lists them all
         padding = {t.name: _padding(t.type_name) for t in WRITTEN}
 
         def put(topic: topics.Topic, msg: Any) -> None:

@@ -232,7 +232,8 @@ class BagWriter:
         return self._message_count
 
     def add_topic(
-        self, topic: str, msgtype: str, qos: QosProfile | Iterable[QosProfile] = DEFAULT_QOS
+        self, topic: str, msgtype: str, qos: QosProfile | Iterable[QosProfile] = DEFAULT_QOS, *,
+        commit: bool = True,
     ) -> int:
         """Declare a topic and commit, so the file and ``metadata.yaml`` list it at once.
 
@@ -244,6 +245,9 @@ class BagWriter:
             ``pkg/msg/Type`` (``pkg/Type`` is accepted and stored canonically).
         qos : QosProfile or iterable of QosProfile
             The offered QoS profile(s) (one per publisher, as rosbag2 records them).
+        commit : bool
+            False: listed from the next commit on (declaring many topics at once, then `flush`; each
+            commit rewrites the summary and ``metadata.yaml``).
 
         Returns
         -------
@@ -256,7 +260,7 @@ class BagWriter:
             The topic exists already, the type is unknown, or the writer is closed.
         """
         qos_list = [qos] if isinstance(qos, QosProfile) else list(qos)
-        return self._guarded("add_topic", self._add_topic, topic, msgtype, tuple(qos_list))
+        return self._guarded("add_topic", self._add_topic, topic, msgtype, tuple(qos_list), commit)
 
     def write(
         self,
@@ -367,7 +371,7 @@ class BagWriter:
         self._closed = True
         self._file.close()
 
-    def _add_topic(self, topic: str, msgtype: str, qos: tuple[QosProfile, ...]) -> int:
+    def _add_topic(self, topic: str, msgtype: str, qos: tuple[QosProfile, ...], commit: bool) -> int:
         if topic in self._topics:
             raise BagError(f"topic {topic!r} is already in the bag (as {self._topics[topic].msgtype})")
         definition = message_definition(msgtype)
@@ -403,7 +407,8 @@ class BagWriter:
         self._summary_channels += channel
         self._topics[topic] = entry
         self._by_id[channel_id] = entry
-        self._commit()
+        if commit:
+            self._commit()
         return channel_id
 
     def _write(

@@ -89,3 +89,16 @@ def test_committed_counts_read_metadata_yaml(tmp_path: Path) -> None:
     assert committed_counts(bag) == {"/a": 7, "/b": 7}
     (bag / "metadata.yaml").write_text("rosbag2_bagfile_information: [")  # caught mid-replace
     assert committed_counts(bag) == {}
+
+
+def test_topics_declared_without_a_commit_are_listed_from_the_next(tmp_path: Path) -> None:
+    bag = tmp_path / "bag"
+    with BagWriter(bag, flush_interval_s=1e9) as w:
+        a = w.add_topic("/a", "std_msgs/msg/String")
+        w.add_topic("/b", "std_msgs/msg/String", commit=False)
+        assert committed_counts(bag) == {"/a": 0}
+        w.flush()
+        assert committed_counts(bag) == {"/a": 0, "/b": 0}
+        w.write(a, 1, _string_cdr("x"))
+    assert committed_counts(bag) == {"/a": 1, "/b": 0}
+    assert set(bag_topics(bag)) == {"/a", "/b"}
