@@ -45,10 +45,9 @@ def library_seconds(spec: DatasetSpec, index: int) -> float:
 def run(quick: bool = False) -> dict:
     n, duration = (3, 2.0) if quick else (6, 6.0)
     spec = DatasetSpec(n, SEED, FaultsMix.default(), duration)
-    write_run_warm = tempfile.TemporaryDirectory(prefix="bench_dataset_")
     runs = []
-    with write_run_warm as tmp:
-        write_run(tmp, spec.to_dict(), n - 1)  # compiles and loads everything once
+    with tempfile.TemporaryDirectory(prefix="bench_dataset_") as warm:
+        write_run(warm, spec.to_dict(), n - 1)  # compiles and loads everything once, untimed
         for i in range(n):
             lib = library_seconds(spec, i)
             with tempfile.TemporaryDirectory(prefix="bench_dataset_") as out:
