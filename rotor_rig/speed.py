@@ -136,8 +136,7 @@ class SpeedProfile:
         j = i[inner]
         acc[inner] = (kw[j + 1] - kw[j]) / (kt[j + 1] - kt[j])
         s = ta - kt[i]
-        out = kp[i] + kw[i] * s + 0.5 * acc * s * s
-        return out if np.ndim(t) else float(out[0])
+        return kp[i] + kw[i] * s + 0.5 * acc * s * s
 
     def _phase_at(self, t: float) -> float:
         """`phase` of one time: the same arithmetic in Python floats (the same bits), without the ten array

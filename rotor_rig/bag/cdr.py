@@ -21,7 +21,7 @@ import re
 import struct
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -289,19 +289,18 @@ class CdrPadding:
         self.type_name = type_name
         self._structs = parse_schema(type_name, schema_text)
         self._top = _qualify(type_name, "")
-        # (size, encapsulation byte, [(position, length read)], [(start, end) of padding], end of the data)
-        self._layout: tuple[int, int, list[tuple[int, int]], list[tuple[int, int]], int] | None = None
+        self._layout: _Layout | None = None
 
     def __call__(self, data: bytes | bytearray) -> bytes:
         buf = bytearray(data)
         if len(buf) < _HEADER or buf[0] != 0 or buf[1] > 1:
             raise CdrError(f"not a plain CDR message (encapsulation {bytes(buf[:2]).hex() or 'missing'})")
         count = struct.Struct(("<" if buf[1] == 1 else ">") + "I")
-        if self._layout is not None and self._same_layout(buf, count):
-            for lo, hi in self._layout[3]:
+        layout = self._layout
+        if layout is not None and layout.fits(buf, count):
+            for lo, hi in layout.padding:
                 buf[lo:hi] = bytes(hi - lo)
-            end = self._layout[4]
-            buf[end:] = bytes(len(buf) - end)
+            buf[layout.end:] = bytes(len(buf) - layout.end)
             return bytes(buf)
         lengths: list[tuple[int, int]] = []
         zeroed: list[tuple[int, int]] = []
@@ -362,15 +361,24 @@ class CdrPadding:
         if end > len(buf):
             raise CdrError(f"{self.type_name}: the message ends {end - len(buf)} bytes early")
         buf[end:] = bytes(len(buf) - end)  # the serializer's padding of the whole message to 4 bytes
-        self._layout = (len(buf), buf[1], lengths, zeroed, end)
+        self._layout = _Layout(len(buf), buf[1], lengths, zeroed, end)
         return bytes(buf)
 
-    def _same_layout(self, buf: bytearray, count: struct.Struct) -> bool:
-        """Whether ``buf`` has the remembered layout: the same size and byte order, and at each remembered
-        length position the same length (the first is where it was, since nothing variable precedes it;
-        then by induction each next one)."""
-        size, order, lengths, _, _ = self._layout  # type: ignore[misc]
-        if len(buf) != size or buf[1] != order:
+
+class _Layout(NamedTuple):
+    """What a `CdrPadding` walk found in one message."""
+
+    size: int
+    order: int  # the encapsulation byte: 1 little-endian, 0 big-endian
+    lengths: list[tuple[int, int]]  # (position, value) of each string and sequence length, in walk order
+    padding: list[tuple[int, int]]  # (start, end) of each run of alignment bytes
+    end: int  # where the data end (the rest is the serializer's tail)
+
+    def fits(self, buf: bytearray, count: struct.Struct) -> bool:
+        """Whether ``buf`` has this layout: the same size and byte order, and at each length position the
+        same length (the first is where it was, since nothing variable precedes it; then by induction each
+        next one)."""
+        if len(buf) != self.size or buf[1] != self.order:
             return False
         unpack_from = count.unpack_from
-        return all(unpack_from(buf, pos)[0] == n for pos, n in lengths)
+        return all(unpack_from(buf, pos)[0] == n for pos, n in self.lengths)

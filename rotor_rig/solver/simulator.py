@@ -39,6 +39,11 @@ COLLAPSE_PIECE_S = 0.01
 STATUS_STEP_COLLAPSED = 100  # set in counters[IS_STATUS] by the Simulator, never by the kernel
 
 
+def _first_sample(entry: tuple) -> int:
+    """The first sample of a parameter-log entry (its key for bisection)."""
+    return entry[0]
+
+
 @dataclass(frozen=True)
 class SimState:
     """Complete integrator state (copies); `Simulator.restore` resumes from it bit for bit.
@@ -451,9 +456,13 @@ class Simulator:
         """
         n = self.reduced.n
         k0 = int(self._counters[kn.IS_NEXT_SAMPLE])
-        piece = max(1, int(round(COLLAPSE_PIECE_S * self.fs_hz)))
+        piece = self._samples_per_call()
         kp_t, kp_z = self._keyphasor_buffers(min(k0 + n_samples, k0 + piece))
         self._integrate(k0 + n_samples, np.empty((min(n_samples, piece), 2 * n)), kp_t, kp_z, keep=False)
+
+    def _samples_per_call(self) -> int:
+        """Samples of one kernel call at most (COLLAPSE_PIECE_S)."""
+        return max(1, int(round(COLLAPSE_PIECE_S * self.fs_hz)))
 
     def _keyphasor_buffers(self, k_end: int) -> tuple[np.ndarray, np.ndarray]:
         """Room for every keyphasor instant up to sample ``k_end`` (exclusive), with a margin."""
@@ -474,7 +483,7 @@ class Simulator:
         wall0 = time.perf_counter()
         # Kernel calls of at most COLLAPSE_PIECE_S, writing into consecutive rows of the same buffers: the
         # steps do not depend on where a call ends, so the samples are those of one call.
-        piece = max(1, int(round(COLLAPSE_PIECE_S * self.fs_hz)))
+        piece = self._samples_per_call()
         k0 = int(self._counters[kn.IS_NEXT_SAMPLE])
         got = got_kp = 0
         while self._counters[kn.IS_STATUS] == kn.STATUS_OK:
@@ -587,13 +596,11 @@ class Simulator:
     def _log_start(self, k: int) -> None:
         """Start the log of the parameters in force: the present ones from sample ``k`` (and before)."""
         self._params_log: list[tuple[int, ForceParameters, np.ndarray]] = []
-        self._params_log_k: list[int] = []  # the entries' first samples, for bisection
         self._log_parameters(k)
 
     def _log_parameters(self, k: int) -> None:
         """The present parameters (and their packed kernel vector) are in force from sample ``k`` on."""
         self._params_log.append((k, self._params, self._kernel_params))
-        self._params_log_k.append(k)
 
     def _restart_derivative(self) -> None:
         """Recompute the derivative and rub torque at the integrator's time, as at the end of a step."""
@@ -732,9 +739,8 @@ class Simulator:
         if len(k) == 0:
             return [(slice(0, 0), self._params, self._kernel_params)]
         # Only the entries whose span can meet the chunk (a ramp leaves thousands in the log).
-        starts = self._params_log_k
-        first = max(0, bisect.bisect_right(starts, k[0]) - 1)
-        last = bisect.bisect_right(starts, k[-1])
+        first = max(0, bisect.bisect_right(log, k[0], key=_first_sample) - 1)
+        last = bisect.bisect_right(log, k[-1], key=_first_sample)
         spans = []
         for i in range(first, last):
             k_from, params, fp = log[i]

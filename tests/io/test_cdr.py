@@ -164,7 +164,7 @@ def test_a_corrupt_length_is_an_error_not_a_longer_buffer(msg_type):
     clean = rclpy_serialization.serialize_message(msg)
     walker = CdrPadding(*_schema(msg_type))
     walker(clean)
-    for pos, _ in walker._layout[2]:  # the lengths the walk read
+    for pos, _ in walker._layout.lengths:  # the lengths the walk read
         bad = bytearray(clean)
         bad[pos:pos + 4] = (0xFFFFFFF0).to_bytes(4, "little")
         with pytest.raises(CdrError):
