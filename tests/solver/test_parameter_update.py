@@ -50,6 +50,28 @@ def joined(chunks) -> dict[str, np.ndarray]:
     return {f: np.concatenate([getattr(c, f) for c in chunks]) for f in FIELDS}
 
 
+def test_changes_apply_in_time_order_and_a_later_call_replaces_an_instant(cfg, reduced, changed):
+    """Changes given out of order, one instant given twice (the later call wins), run as the same changes
+    given once each in order; the ground-truth rub state follows the parameters of each span."""
+    tighter = ForceParameters.from_config(cfg.with_overrides({"rub.clearance": 0.25 * cfg.rub.clearance}))
+    base = ForceParameters.from_config(cfg)
+    ordered = Simulator(reduced, profile(), fs_hz=FS_HZ)
+    for at, params in ((0.05, changed), (0.1, tighter), (0.15, base)):
+        ordered.set_parameters(params, at_s=at)
+    shuffled = Simulator(reduced, profile(), fs_hz=FS_HZ)
+    for at, params in ((0.15, base), (0.05, tighter), (0.1, tighter), (0.05, changed)):
+        shuffled.set_parameters(params, at_s=at)
+    a, b = ordered.advance_samples(1024), shuffled.advance_samples(1024)
+    for f in FIELDS:
+        np.testing.assert_array_equal(getattr(b, f), getattr(a, f), err_msg=f)
+    for f in ("in_contact", "normal_force_n", "penetration_m", "friction_torque_nm"):
+        np.testing.assert_array_equal(getattr(shuffled.contact(b), f), getattr(ordered.contact(a), f))
+    # The spans carry each change: a run that never changed has another contact history.
+    plain = Simulator(reduced, profile(), fs_hz=FS_HZ)
+    assert not np.array_equal(plain.contact(plain.advance_samples(1024)).penetration_m,
+                              ordered.contact(a).penetration_m)
+
+
 def test_scheduled_change_equals_live_change(reduced, changed):
     ahead = Simulator(reduced, profile(), fs_hz=FS_HZ)
     ahead.set_parameters(changed, at_s=T_CHANGE_S)
